@@ -1,0 +1,18 @@
+//! hyperlpv: LPV modeling, gain-scheduled H-infinity synthesis, robustness analysis and
+//! FMI 2.0 export for structural dynamics with aerothermoelastic effects
+//! (Lind, "Linear Parameter-Varying Modeling and Control of Structural Dynamics with
+//! Aerothermoelastic Effects").
+//!
+//! Module map (one idea each):
+//! - [`lti`]: linear time-invariant toolkit (state space, transfer functions,
+//!   interconnections, H-infinity norm, matrix exponential, balancing);
+//! - [`lpv`]: affine parameter-dependent state space, parameter boxes, LFT form, and the
+//!   modal and second-order modeling routes of the seed;
+//! - [`model`]: the hypersonic vehicle example, every number once with provenance.
+
+pub mod error;
+pub mod lpv;
+pub mod lti;
+pub mod model;
+
+pub use error::{Error, Result};

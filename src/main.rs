@@ -1,0 +1,2 @@
+//! `hyperlpv` command-line interface.
+fn main() {}
