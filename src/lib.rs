@@ -16,3 +16,10 @@ pub mod lti;
 pub mod model;
 
 pub use error::{Error, Result};
+pub mod controller;
+pub mod interconnect;
+pub mod sim;
+#[cfg(feature = "sdp")]
+pub mod sdp;
+#[cfg(feature = "sdp")]
+pub mod synthesis;

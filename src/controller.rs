@@ -1,0 +1,200 @@
+//! The controller file: the interface between synthesis, analysis, the FMU and outside tools.
+//!
+//! JSON, matrices as arrays of rows. Written by `hyperlpv synth`, read by the FMU at
+//! `fmi2Instantiate` (from `resources/controller.json`) and by `hyperlpv analyze/report`.
+//! The `design` section records every design choice, so that the FMU scales its uncertainty
+//! parameters by the levels the controller was designed for (SPEC 5).
+
+use nalgebra::DMatrix;
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+use crate::lti::StateSpace;
+
+/// Version of the controller-file schema. Bump on any incompatible change.
+pub const FORMAT_VERSION: u32 = 1;
+
+/// A dense matrix as a list of rows (the JSON form).
+pub type Rows = Vec<Vec<f64>>;
+
+/// Convert a matrix to rows.
+pub fn to_rows(m: &DMatrix<f64>) -> Rows {
+    (0..m.nrows())
+        .map(|i| (0..m.ncols()).map(|j| m[(i, j)]).collect())
+        .collect()
+}
+
+/// Convert rows back to a matrix with the expected shape `(nrows, ncols)`, naming `field`
+/// in the error when the rows are ragged, of the wrong size or non-finite.
+pub fn from_rows(field: &str, rows: &Rows, nrows: usize, ncols: usize) -> Result<DMatrix<f64>> {
+    if rows.len() != nrows {
+        return Err(Error::dimension(field, format!("{nrows} rows"), rows.len()));
+    }
+    let mut m = DMatrix::zeros(nrows, ncols);
+    for (i, r) in rows.iter().enumerate() {
+        if r.len() != ncols {
+            return Err(Error::dimension(
+                format!("{field} row {i}"),
+                format!("{ncols} columns"),
+                r.len(),
+            ));
+        }
+        for (j, v) in r.iter().enumerate() {
+            if !v.is_finite() {
+                return Err(Error::NonFinite {
+                    field: field.to_string(),
+                    detail: format!("entry ({i}, {j}) = {v}"),
+                });
+            }
+            m[(i, j)] = *v;
+        }
+    }
+    Ok(m)
+}
+
+/// Controller matrices at one vertex, physical units (inputs y = [alpha_meas, alpha_des] rad,
+/// output u rad).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[allow(non_snake_case)]
+pub struct ControllerMatrices {
+    pub A: Rows,
+    pub B: Rows,
+    pub C: Rows,
+    pub D: Rows,
+}
+
+/// Generalized plant at one vertex (SPEC 2.6 channels), in the synthesis coordinates.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[allow(non_snake_case)]
+pub struct GeneralizedPlantMatrices {
+    pub A: Rows,
+    pub B1: Rows,
+    pub B2: Rows,
+    pub C1: Rows,
+    pub C2: Rows,
+    pub D11: Rows,
+    pub D12: Rows,
+    pub D21: Rows,
+    pub D22: Rows,
+}
+
+/// One vertex of the parameter box with its controller and generalized plant.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Vertex {
+    pub parameters: Vec<f64>,
+    pub controller: ControllerMatrices,
+    pub generalized_plant: GeneralizedPlantMatrices,
+}
+
+/// Every design choice the controller came from (SPEC 5). Filled by synthesis.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Design {
+    /// W_p as (numerator, denominator) polynomial coefficients, highest power first.
+    pub w_p: (Vec<f64>, Vec<f64>),
+    /// W_k as (numerator, denominator) coefficients, highest power first.
+    pub w_k: (Vec<f64>, Vec<f64>),
+    /// Relative uncertainty on the real part r of the elastic poles (0.20 in the seed).
+    pub damping_uncertainty: f64,
+    /// Relative uncertainty on the imaginary part i of the elastic poles (0.05 in the seed).
+    pub frequency_uncertainty: f64,
+    /// Mode-shape (measurement) uncertainty weight W_c.
+    pub w_c: f64,
+    /// Sensor-noise weight W_n on each measurement.
+    pub w_n: f64,
+    /// Desired elastic mode: natural frequency in Hz and damping ratio.
+    pub desired_frequency_hz: f64,
+    pub desired_damping: f64,
+    /// `short_period` or `four_state`.
+    pub rigid_synthesis_model: String,
+    /// Closed-loop pole disk radius in rad/s (`None`: no pole region).
+    pub disk_radius_rad_s: Option<f64>,
+    /// Back-off factor eps of the conditioning re-solve at (1 + eps) gamma_opt.
+    pub backoff: f64,
+}
+
+/// The whole controller file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ControllerFile {
+    pub format_version: u32,
+    /// gamma_opt, the synthesis LMI bound.
+    pub gamma: f64,
+    /// The independently certified closed-loop LPV gamma (the only number called certified).
+    pub gamma_certified: f64,
+    pub parameter_names: Vec<String>,
+    /// [lower, upper] per parameter.
+    pub parameter_bounds: Vec<[f64; 2]>,
+    pub vertices: Vec<Vertex>,
+    pub w_names: Vec<String>,
+    pub z_names: Vec<String>,
+    pub y_names: Vec<String>,
+    pub u_names: Vec<String>,
+    pub design: Design,
+}
+
+impl ControllerFile {
+    /// Parse and validate a controller file (format version, vertex count 2^n, shapes,
+    /// finiteness, vertex parameters at the box corners).
+    pub fn from_json(text: &str) -> Result<Self> {
+        let f: ControllerFile = serde_json::from_str(text)
+            .map_err(|e| Error::invalid("controller file", e.to_string()))?;
+        f.validate()?;
+        Ok(f)
+    }
+
+    /// Serialize (pretty, deterministic field order).
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).expect("controller file serializes")
+    }
+
+    /// Check the invariants the readers rely on.
+    pub fn validate(&self) -> Result<()> {
+        if self.format_version != FORMAT_VERSION {
+            return Err(Error::invalid(
+                "format_version",
+                format!("expected {FORMAT_VERSION}, got {}", self.format_version),
+            ));
+        }
+        let np = self.parameter_names.len();
+        if self.parameter_bounds.len() != np {
+            return Err(Error::dimension("parameter_bounds", np, self.parameter_bounds.len()));
+        }
+        for (k, [lo, hi]) in self.parameter_bounds.iter().enumerate() {
+            if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+                return Err(Error::invalid(
+                    format!("parameter_bounds[{k}]"),
+                    format!("need finite lower < upper, got [{lo}, {hi}]"),
+                ));
+            }
+        }
+        if self.vertices.len() != 1usize << np {
+            return Err(Error::dimension("vertices", 1usize << np, self.vertices.len()));
+        }
+        for (name, v) in [("gamma", self.gamma), ("gamma_certified", self.gamma_certified)] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(Error::invalid(name, format!("must be finite and positive, got {v}")));
+            }
+        }
+        for (i, _) in self.vertices.iter().enumerate() {
+            self.vertex_controller(i)?;
+        }
+        Ok(())
+    }
+
+    /// The controller at vertex `i` as a state-space system (physical units).
+    pub fn vertex_controller(&self, i: usize) -> Result<StateSpace> {
+        let v = self
+            .vertices
+            .get(i)
+            .ok_or_else(|| Error::invalid("vertex", format!("index {i} out of range")))?;
+        let c = &v.controller;
+        let field = |m: &str| format!("vertices[{i}].controller.{m}");
+        let nk = c.A.len();
+        let ny = c.B.first().map_or(0, |r| r.len());
+        let nu = c.C.len();
+        let a = from_rows(&field("A"), &c.A, nk, nk)?;
+        let b = from_rows(&field("B"), &c.B, nk, ny)?;
+        let cc = from_rows(&field("C"), &c.C, nu, nk)?;
+        let d = from_rows(&field("D"), &c.D, nu, ny)?;
+        StateSpace::new(a, b, cc, d)
+    }
+}
