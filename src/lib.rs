@@ -16,6 +16,7 @@ pub mod lti;
 pub mod model;
 
 pub use error::{Error, Result};
+pub mod cli;
 pub mod controller;
 pub mod interconnect;
 pub mod sim;
