@@ -1,5 +1,12 @@
 //! Linear time-invariant toolkit over nalgebra.
 
+pub mod balance;
+mod linalg;
+pub mod lyap;
 pub mod ss;
+pub mod tf;
 
+pub use balance::{balanced_realization, state_scaling};
+pub use lyap::{controllability_gramian, lyap, observability_gramian};
 pub use ss::{CMatrix, StateSpace};
+pub use tf::TransferFunction;

@@ -101,10 +101,9 @@ impl StateSpace {
             m[(i, i)] += s;
         }
         let b = self.b.map(|v| Complex::new(v, 0.0));
-        let x = m
-            .lu()
-            .solve(&b)
-            .ok_or_else(|| Error::numerical("StateSpace::eval", format!("sI - A singular at s = {s}")))?;
+        let x = m.lu().solve(&b).ok_or_else(|| {
+            Error::numerical("StateSpace::eval", format!("sI - A singular at s = {s}"))
+        })?;
         Ok(self.c.map(|v| Complex::new(v, 0.0)) * x + d)
     }
 
