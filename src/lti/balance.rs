@@ -100,7 +100,7 @@ fn balance_once(sys: &StateSpace) -> Result<(StateSpace, DVector<f64>)> {
     let (u, s, v) = svd_full(&(lo.transpose() * &lc), "balanced_realization")?;
     let smax = s[0];
     let smin = s[n - 1];
-    if !(smax > 0.0) || smin <= 1e-12 * smax {
+    if smax.is_nan() || smax <= 0.0 || smin <= 1e-12 * smax {
         return Err(Error::numerical(
             "balanced_realization",
             format!(
@@ -178,7 +178,7 @@ mod tests {
     fn state_scaling_keeps_tf_and_shrinks_spread() {
         let g = random_stable_sys(6, 2, 2, 3);
         // Badly scale it: x = T0 z with T0 = diag(10^k).
-        let t0: Vec<f64> = (0..6).map(|k| 10f64.powi(3 * k as i32 - 7)).collect();
+        let t0: Vec<f64> = (0..6).map(|k| 10f64.powi(3 * k - 7)).collect();
         let t0m = DMatrix::from_diagonal(&DVector::from_vec(t0.clone()));
         let t0i = DMatrix::from_diagonal(&DVector::from_iterator(6, t0.iter().map(|x| 1.0 / x)));
         let bad =
