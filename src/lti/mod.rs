@@ -3,12 +3,14 @@
 pub mod balance;
 mod linalg;
 pub mod lyap;
+pub mod modes;
 pub mod ops;
 pub mod ss;
 pub mod tf;
 
 pub use balance::{balanced_realization, state_scaling};
 pub use lyap::{controllability_gramian, lyap, observability_gramian};
+pub use modes::{modes, modes_of, Mode};
 pub use ops::{
     append, feedback, hstack, lft_lower, lft_upper, parallel, select, series, star,
     static_interconnect, transform, vstack,
