@@ -67,7 +67,6 @@ pub(crate) fn svd_full(
 }
 
 /// Largest singular value of a complex matrix (0 for an empty one).
-#[allow(dead_code)] // used by hinf (next step)
 pub(crate) fn sigma_max_complex(m: &CMatrix, routine: &str) -> Result<f64> {
     if m.is_empty() {
         return Ok(0.0);
