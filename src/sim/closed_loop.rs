@@ -1,0 +1,427 @@
+//! Assembly of the closed loop of SPEC 5 into one affine-in-T system.
+//!
+//! States `x = [x_r (5), x_e (2), x_dr (5), x_de (2), x_K (n_K)]`: the augmented rigid body,
+//! the (perturbed) elastic mode, the desired model's rigid body and desired elastic mode, the
+//! controller. Input `w = [d]` (the outer-loop elevon command). Equations:
+//!
+//! ```text
+//! alpha      = C_r x_r + C_e x_e              alpha_meas = (1 + W_c delta_ms) alpha
+//! alpha_des  = C_r x_dr + C_e x_de            y = [alpha_meas, alpha_des]
+//! u          = C_K(T) x_K + D_K(T) y          (0 when the controller is disabled)
+//! v          = d + u                          (drives P_r and P_e)
+//! x_r'  = A_r x_r + B_r v                     x_e'  = A_e(T, delta1, delta2) x_e + B_e v
+//! x_dr' = A_r x_dr + B_r d                    x_de' = A_e,des x_de + B_e d
+//! x_K'  = A_K(T) x_K + B_K(T) y
+//! ```
+//!
+//! with `A_e(T, d1, d2) = [r' -i'; i' r']`, `r' = r(T)(1 + l_r d1)`, `i' = i(T)(1 + l_i d2)`.
+//! Every T-dependent block (A_e and the four controller matrices) is affine in T and is never
+//! multiplied by another T-dependent block, so `A(T) = A0 + T A1` exactly; A1 is assembled from
+//! the T-coefficients alone (the linear part of the assembly map), not by differencing.
+
+use nalgebra::DMatrix;
+
+use crate::controller::ControllerFile;
+use crate::error::{Error, Result};
+use crate::sim::affine::AffineLinear;
+use crate::sim::plant::{PlantData, H, Q, THETA, V};
+
+/// Output rows of the closed-loop system.
+pub mod out {
+    pub const ALPHA: usize = 0;
+    pub const ALPHA_DESIRED: usize = 1;
+    pub const ALPHA_MEASURED: usize = 2;
+    pub const CONTROLLER_CMD: usize = 3;
+    pub const ELEVON: usize = 4;
+    pub const PITCH_RATE: usize = 5;
+    pub const PITCH_ANGLE: usize = 6;
+    pub const VELOCITY: usize = 7;
+    pub const ALTITUDE: usize = 8;
+    pub const COUNT: usize = 9;
+}
+
+/// Offsets of the state blocks.
+pub mod states {
+    pub const RIGID: usize = 0;
+    pub const ELASTIC: usize = 5;
+    pub const DESIRED_RIGID: usize = 7;
+    pub const DESIRED_ELASTIC: usize = 12;
+    pub const CONTROLLER: usize = 14;
+}
+
+/// Which controller drives the loop (the FMU parameter `scheduling`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Scheduling {
+    /// K(T), scheduled on temperature (0).
+    Lpv,
+    /// Frozen at the lower vertex T = 0 (1).
+    FrozenLow,
+    /// Frozen at the upper vertex T = 5000 (2).
+    FrozenHigh,
+}
+
+impl Scheduling {
+    /// From the FMU integer parameter (0, 1, 2).
+    pub fn from_code(k: i32) -> Option<Self> {
+        match k {
+            0 => Some(Scheduling::Lpv),
+            1 => Some(Scheduling::FrozenLow),
+            2 => Some(Scheduling::FrozenHigh),
+            _ => None,
+        }
+    }
+    /// The FMU integer code.
+    pub fn code(self) -> i32 {
+        match self {
+            Scheduling::Lpv => 0,
+            Scheduling::FrozenLow => 1,
+            Scheduling::FrozenHigh => 2,
+        }
+    }
+}
+
+/// The FMU parameters that shape the loop.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LoopSettings {
+    pub controller_enabled: bool,
+    pub scheduling: Scheduling,
+    /// delta1 in [-1, 1], scaled by the design's damping level.
+    pub delta_damping: f64,
+    /// delta2 in [-1, 1], scaled by the design's frequency level.
+    pub delta_frequency: f64,
+    /// real gain error in [-1, 1] on alpha_meas, scaled by W_c.
+    pub delta_mode_shape: f64,
+}
+
+impl Default for LoopSettings {
+    fn default() -> Self {
+        LoopSettings {
+            controller_enabled: true,
+            scheduling: Scheduling::Lpv,
+            delta_damping: 0.0,
+            delta_frequency: 0.0,
+            delta_mode_shape: 0.0,
+        }
+    }
+}
+
+/// One controller (A, B, C, D) as plain matrices.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ControllerQuad {
+    pub a: DMatrix<f64>,
+    pub b: DMatrix<f64>,
+    pub c: DMatrix<f64>,
+    pub d: DMatrix<f64>,
+}
+
+/// The vertex controllers of a one-parameter controller file and their affine interpolation
+/// K(T) = K_lo + (T - T_lo) / (T_hi - T_lo) (K_hi - K_lo).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScheduledController {
+    pub lo: ControllerQuad,
+    pub hi: ControllerQuad,
+    pub t_lo: f64,
+    pub t_hi: f64,
+}
+
+impl ScheduledController {
+    /// From a (validated) controller file with one scheduling parameter, 2 inputs, 1 output.
+    pub fn from_file(f: &ControllerFile) -> Result<Self> {
+        f.validate()?;
+        if f.parameter_names.len() != 1 {
+            return Err(Error::invalid(
+                "controller file",
+                format!(
+                    "the FMU schedules on one parameter (temperature), the file has {}: {:?}",
+                    f.parameter_names.len(),
+                    f.parameter_names
+                ),
+            ));
+        }
+        let [t_lo, t_hi] = f.parameter_bounds[0];
+        let mut quads = Vec::new();
+        for (i, want) in [t_lo, t_hi].iter().enumerate() {
+            let v = &f.vertices[i];
+            if v.parameters.len() != 1 || v.parameters[0] != *want {
+                return Err(Error::invalid(
+                    format!("vertices[{i}].parameters"),
+                    format!("expected [{want}], got {:?}", v.parameters),
+                ));
+            }
+            let ss = f.vertex_controller(i)?;
+            if ss.nu() != 2 || ss.ny() != 1 {
+                return Err(Error::dimension(
+                    format!("vertices[{i}].controller"),
+                    "2 inputs [alpha_meas, alpha_des], 1 output u",
+                    format!("{} inputs, {} outputs", ss.nu(), ss.ny()),
+                ));
+            }
+            quads.push(ControllerQuad {
+                a: ss.a,
+                b: ss.b,
+                c: ss.c,
+                d: ss.d,
+            });
+        }
+        let hi = quads.pop().expect("two vertices");
+        let lo = quads.pop().expect("two vertices");
+        if lo.a.nrows() != hi.a.nrows() {
+            return Err(Error::dimension(
+                "vertex controller orders",
+                lo.a.nrows(),
+                hi.a.nrows(),
+            ));
+        }
+        Ok(ScheduledController { lo, hi, t_lo, t_hi })
+    }
+
+    /// Controller order.
+    pub fn order(&self) -> usize {
+        self.lo.a.nrows()
+    }
+
+    /// (constant part, T-coefficient) of each matrix under `scheduling`.
+    pub fn affine_parts(&self, scheduling: Scheduling) -> (ControllerQuad, ControllerQuad) {
+        let zero = |m: &DMatrix<f64>| DMatrix::zeros(m.nrows(), m.ncols());
+        let zeros = ControllerQuad {
+            a: zero(&self.lo.a),
+            b: zero(&self.lo.b),
+            c: zero(&self.lo.c),
+            d: zero(&self.lo.d),
+        };
+        match scheduling {
+            Scheduling::FrozenLow => (self.lo.clone(), zeros),
+            Scheduling::FrozenHigh => (self.hi.clone(), zeros),
+            Scheduling::Lpv => {
+                let span = self.t_hi - self.t_lo;
+                let slope = |lo: &DMatrix<f64>, hi: &DMatrix<f64>| (hi - lo) / span;
+                let k1 = ControllerQuad {
+                    a: slope(&self.lo.a, &self.hi.a),
+                    b: slope(&self.lo.b, &self.hi.b),
+                    c: slope(&self.lo.c, &self.hi.c),
+                    d: slope(&self.lo.d, &self.hi.d),
+                };
+                let k0 = ControllerQuad {
+                    a: &self.lo.a - &k1.a * self.t_lo,
+                    b: &self.lo.b - &k1.b * self.t_lo,
+                    c: &self.lo.c - &k1.c * self.t_lo,
+                    d: &self.lo.d - &k1.d * self.t_lo,
+                };
+                (k0, k1)
+            }
+        }
+    }
+
+    /// The controller alone as an affine system: inputs [alpha_meas, alpha_des], output u.
+    pub fn system(&self, scheduling: Scheduling) -> Result<AffineLinear> {
+        let (k0, k1) = self.affine_parts(scheduling);
+        AffineLinear::new(k0.a, k1.a, k0.b, k1.b, k0.c, k1.c, k0.d, k1.d)
+    }
+}
+
+/// Blocks of the assembly map that is affine in (A_e, K): `constants` = false gives its
+/// linear part (used for the T-coefficients).
+fn assemble(
+    plant: &PlantData,
+    a_e: &DMatrix<f64>,
+    k: Option<&ControllerQuad>,
+    g: f64,
+    constants: bool,
+) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
+    use states::*;
+    let nk = k.map_or(0, |q| q.a.nrows());
+    let n = CONTROLLER + nk;
+    let mut a = DMatrix::zeros(n, n);
+    let mut b = DMatrix::zeros(n, 1);
+    let mut c = DMatrix::zeros(out::COUNT, n);
+    let mut d = DMatrix::zeros(out::COUNT, 1);
+    // y = Y x: alpha_meas and alpha_des rows (constant in T)
+    let mut ymap = DMatrix::zeros(2, n);
+    for j in 0..5 {
+        ymap[(0, RIGID + j)] = g * plant.c_r[(0, j)];
+        ymap[(1, DESIRED_RIGID + j)] = plant.c_r[(0, j)];
+    }
+    for j in 0..2 {
+        ymap[(0, ELASTIC + j)] = g * plant.c_e[(0, j)];
+        ymap[(1, DESIRED_ELASTIC + j)] = plant.c_e[(0, j)];
+    }
+    // u = U x
+    let mut urow = DMatrix::zeros(1, n);
+    if let Some(q) = k {
+        urow += &q.d * &ymap;
+        urow.view_mut((0, CONTROLLER), (1, nk)).copy_from(&q.c);
+    }
+    // plant input column b_p = [B_r; B_e] on (x_r, x_e)
+    let mut bp = DMatrix::zeros(n, 1);
+    let mut bd = DMatrix::zeros(n, 1);
+    for j in 0..5 {
+        bp[(RIGID + j, 0)] = plant.b_r[(j, 0)];
+        bd[(DESIRED_RIGID + j, 0)] = plant.b_r[(j, 0)];
+    }
+    for j in 0..2 {
+        bp[(ELASTIC + j, 0)] = plant.b_e[(j, 0)];
+        bd[(DESIRED_ELASTIC + j, 0)] = plant.b_e[(j, 0)];
+    }
+    a.view_mut((ELASTIC, ELASTIC), (2, 2)).copy_from(a_e);
+    a += &bp * &urow;
+    if let Some(q) = k {
+        {
+            let mut v = a.view_mut((CONTROLLER, CONTROLLER), (nk, nk));
+            v += &q.a;
+        }
+        let bk_y = &q.b * &ymap;
+        {
+            let mut v = a.view_mut((CONTROLLER, 0), (nk, n));
+            v += &bk_y;
+        }
+    }
+    c.row_mut(out::CONTROLLER_CMD).copy_from(&urow.row(0));
+    c.row_mut(out::ELEVON).copy_from(&urow.row(0));
+    if constants {
+        let (rd, id) = plant.desired;
+        let a_des = DMatrix::from_row_slice(2, 2, &[rd, -id, id, rd]);
+        {
+            let mut v = a.view_mut((RIGID, RIGID), (5, 5));
+            v += &plant.a_r;
+        }
+        {
+            let mut v = a.view_mut((DESIRED_RIGID, DESIRED_RIGID), (5, 5));
+            v += &plant.a_r;
+        }
+        {
+            let mut v = a.view_mut((DESIRED_ELASTIC, DESIRED_ELASTIC), (2, 2));
+            v += &a_des;
+        }
+        b += &bp + &bd;
+        for j in 0..5 {
+            c[(out::ALPHA, RIGID + j)] = plant.c_r[(0, j)];
+        }
+        for j in 0..2 {
+            c[(out::ALPHA, ELASTIC + j)] = plant.c_e[(0, j)];
+        }
+        c.row_mut(out::ALPHA_MEASURED).copy_from(&ymap.row(0));
+        c.row_mut(out::ALPHA_DESIRED).copy_from(&ymap.row(1));
+        c[(out::PITCH_RATE, RIGID + Q)] = 1.0;
+        c[(out::PITCH_ANGLE, RIGID + THETA)] = 1.0;
+        c[(out::VELOCITY, RIGID + V)] = 1.0;
+        c[(out::ALTITUDE, RIGID + H)] = 1.0;
+        d[(out::ELEVON, 0)] = 1.0;
+    }
+    (a, b, c, d)
+}
+
+/// The closed loop of SPEC 5 as an affine-in-T system (input d, outputs [`out`]).
+pub fn closed_loop(
+    plant: &PlantData,
+    controller: &ScheduledController,
+    settings: &LoopSettings,
+) -> Result<AffineLinear> {
+    plant.validate()?;
+    for (name, v) in [
+        ("delta_damping", settings.delta_damping),
+        ("delta_frequency", settings.delta_frequency),
+        ("delta_mode_shape", settings.delta_mode_shape),
+    ] {
+        if !(v.is_finite() && v.abs() <= 1.0) {
+            return Err(Error::invalid(name, format!("must be in [-1, 1], got {v}")));
+        }
+    }
+    let fr = 1.0 + settings.delta_damping * plant.damping_level;
+    let fi = 1.0 + settings.delta_frequency * plant.frequency_level;
+    let m = &plant.mode;
+    let a_e0 = DMatrix::from_row_slice(2, 2, &[m.r0 * fr, -m.i0 * fi, m.i0 * fi, m.r0 * fr]);
+    let a_e1 = DMatrix::from_row_slice(2, 2, &[m.r_t * fr, -m.i_t * fi, m.i_t * fi, m.r_t * fr]);
+    let g = 1.0 + settings.delta_mode_shape * plant.mode_shape_weight;
+    let (k0, k1) = controller.affine_parts(settings.scheduling);
+    let enabled = settings.controller_enabled;
+    // A disabled controller keeps its states (frozen at zero: no input, no output) so that
+    // the state layout does not depend on the parameter.
+    let nk = controller.order();
+    let off = |q: &ControllerQuad| ControllerQuad {
+        a: DMatrix::zeros(nk, nk),
+        b: DMatrix::zeros(q.b.nrows(), q.b.ncols()),
+        c: DMatrix::zeros(q.c.nrows(), q.c.ncols()),
+        d: DMatrix::zeros(q.d.nrows(), q.d.ncols()),
+    };
+    let (k0, k1) = if enabled {
+        (k0, k1)
+    } else {
+        (off(&k0), off(&k1))
+    };
+    let (a0, b0, c0, d0) = assemble(plant, &a_e0, Some(&k0), g, true);
+    let (a1, b1, c1, d1) = assemble(plant, &a_e1, Some(&k1), g, false);
+    AffineLinear::new(a0, a1, b0, b1, c0, c1, d0, d1)
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+    use crate::sim::fixture;
+
+    #[test]
+    fn assembly_is_affine_and_matches_direct_evaluation() {
+        let plant = fixture::plant_for_tests();
+        let file = fixture::fixture_controller();
+        let k = ScheduledController::from_file(&file).unwrap();
+        let s = LoopSettings {
+            delta_damping: 0.5,
+            delta_frequency: -1.0,
+            delta_mode_shape: 0.3,
+            ..Default::default()
+        };
+        let sys = closed_loop(&plant, &k, &s).unwrap();
+        // direct evaluation at T = 3000 with the interpolated controller
+        let t = 3000.0;
+        let lam = (t - k.t_lo) / (k.t_hi - k.t_lo);
+        let kq = ControllerQuad {
+            a: &k.lo.a * (1.0 - lam) + &k.hi.a * lam,
+            b: &k.lo.b * (1.0 - lam) + &k.hi.b * lam,
+            c: &k.lo.c * (1.0 - lam) + &k.hi.c * lam,
+            d: &k.lo.d * (1.0 - lam) + &k.hi.d * lam,
+        };
+        let (r, i) = plant.perturbed_modal(t, 0.5, -1.0);
+        let a_e = DMatrix::from_row_slice(2, 2, &[r, -i, i, r]);
+        let (a, _, c, _) = assemble(
+            &plant,
+            &a_e,
+            Some(&kq),
+            1.0 + 0.3 * plant.mode_shape_weight,
+            true,
+        );
+        assert!((sys.a(t) - a).amax() < 1e-9);
+        assert!((&sys.c0 + &sys.c1 * t - c).amax() < 1e-12);
+    }
+}
+
+#[cfg(test)]
+mod timing {
+    use super::*;
+    use crate::sim::fixture;
+    use crate::sim::zoh::{ZohPropagator, ZohTolerance};
+    use nalgebra::DVector;
+
+    /// `cargo test --release --lib sim::closed_loop::timing -- --ignored --nocapture`
+    #[test]
+    #[ignore]
+    fn scenario_timing() {
+        let plant = fixture::plant_for_tests();
+        let k = ScheduledController::from_file(&fixture::fixture_controller()).unwrap();
+        let sys = closed_loop(&plant, &k, &LoopSettings::default()).unwrap();
+        for h in [1e-3, 1e-2] {
+            let mut p = ZohPropagator::new(&sys, 0.0, 5000.0, ZohTolerance::default()).unwrap();
+            println!("n = {}, h = {h}: {:?}", sys.nx(), p.scheme(h).unwrap());
+            let mut x = DVector::zeros(sys.nx());
+            let steps = (10.0 / h).round() as usize;
+            let t0 = std::time::Instant::now();
+            for s in 0..steps {
+                let t = 5000.0 * (s as f64 * h) / 10.0;
+                p.step(&mut x, t, &[0.1], h).unwrap();
+            }
+            println!(
+                "  {steps} steps in {:?}, {} exponentials",
+                t0.elapsed(),
+                p.exponentials()
+            );
+        }
+    }
+}

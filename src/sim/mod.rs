@@ -1,0 +1,25 @@
+//! Closed-loop simulation core (SPEC 5), shared by the FMU (`fmi/`) and by analysis.
+//!
+//! - [`affine`]: a linear system whose matrices are affine in one scheduling parameter,
+//!   `x' = (A0 + T A1) x + (B0 + T B1) w`, `y = (C0 + T C1) x + (D0 + T D1) w`;
+//! - [`zoh`]: exact zero-order-hold stepping of such a system with the inputs (and T) held
+//!   over a step, through tabulated matrix exponentials with a rigorous interpolation bound;
+//! - [`plant`]: the plant data the closed loop needs (augmented rigid body, elastic mode,
+//!   desired mode, uncertainty levels);
+//! - [`closed_loop`]: assembly of plant + desired model + scheduled controller K(T) into one
+//!   affine system, and of the controller alone;
+//! - [`interface`]: the FMU variable tables (the single source of truth for names, value
+//!   references, units, ...), the GUID and the generated `modelDescription.xml`;
+//! - [`fixture`]: a clearly labelled TEST FIXTURE controller (not synthesized) for tests.
+
+pub mod affine;
+pub mod closed_loop;
+pub mod fixture;
+pub mod interface;
+pub mod plant;
+pub mod zoh;
+
+pub use affine::AffineLinear;
+pub use closed_loop::{LoopSettings, ScheduledController, Scheduling};
+pub use plant::PlantData;
+pub use zoh::{ZohPropagator, ZohTolerance};

@@ -1,0 +1,483 @@
+//! Exact zero-order-hold stepping of an affine-in-T system with T and the inputs w held over
+//! the step, at a cost of a few matrix-vector products per step.
+//!
+//! # The step map
+//!
+//! With T and w constant over a step of length h, the state at the end of the step is
+//! `[x+; w] = E(T) [x; w]` with `E(T) = exp(Z(T) h)`, `Z(T) = [[A(T), B(T)], [0, 0]] = Z0 + T Z1`
+//! (Van Loan's augmentation). Only the first n rows of E are stored: `[Phi(T) Gamma(T)]`.
+//!
+//! # The scheme: tabulated exponentials, Lagrange interpolation in T, a rigorous bound
+//!
+//! A fresh exponential per step costs tens of microseconds; the host changes T every step.
+//! For each step size h the propagator keeps a table of `E(T_j)` on a uniform grid
+//! `T_j = T_lo + j dT` (extended by p/2 nodes beyond each end of the range, so that every
+//! stencil is centred), computed lazily the first time a cell is visited, and evaluates
+//! `E(T) [x; w] = sum_i l_i(T) E(T_i) [x; w]` with the degree-p Lagrange weights of the p + 1
+//! nodes around T (p + 1 matrix-vector products, no matrix function per step).
+//!
+//! Error bound. `E` is an entire function of T. By the Dyson expansion of
+//! `exp((Z + s Z1) h)` in s, its k-th derivative is k! times a k-fold time-ordered integral of
+//! `e^{Z(h - s_1)} Z1 h ... Z1 h e^{Z s_k}` over a simplex of volume 1/k!, so
+//! `||d^k E / dT^k||_2 <= (h ||Z1||_2)^k exp(h mu+)`, with mu+ = max(0, max_T mu_2(Z(T))) and
+//! mu_2 the logarithmic 2-norm (largest eigenvalue of the symmetric part), which is convex in T
+//! and so maximal at an end of the extended range. The Lagrange remainder then gives, for every
+//! T in the range,
+//!
+//! `||E_interp(T) - E(T)||_2 <= C_p / (p + 1)! * (dT h ||Z1||_2)^(p+1) * exp(h mu+)`,
+//!
+//! `C_p = max over theta in [0, 1] of prod_i |theta - i|` over the centred stencil
+//! (0.5625 for p = 3, 3.5156 for p = 5). All of this is done in the D-weighted norm
+//! `||v||_D = ||D^-1 v||_2`, where D (diagonal, powers of two) is the Osborne balancing of
+//! Z at mid-range: replacing Z by D^-1 Z D is exact and makes mu much smaller for a stiff,
+//! non-normal closed loop (the exponentials are computed in the balanced coordinates too).
+//! dT is chosen so that this bound is at most the requested local tolerance, i.e.
+//! `||D^-1 (x+_interp - x+)||_2 <= tol ||D^-1 [x; w]||_2` for every step. When that needs more than
+//! `max_nodes` nodes, the propagator computes the exact exponential at each step instead
+//! (correct, slow) and says so through [`ZohPropagator::scheme`].
+//!
+//! Determinism: each node is a pure function of (system, h, j) and the weights of (T, dT), so
+//! a step's result depends only on (x, T, w, h) and never on the cache history; this is what
+//! makes FMU state save/restore continue bit for bit.
+
+use nalgebra::{DMatrix, DVector};
+
+use crate::error::{Error, Result};
+use crate::sim::affine::AffineLinear;
+
+/// Accuracy and cost settings of the propagator.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ZohTolerance {
+    /// Bound on the local relative error of the step map (2-norm, relative to ||[x; w]||).
+    pub local: f64,
+    /// Lagrange degree p (odd: 1, 3, 5, 7).
+    pub degree: usize,
+    /// Largest number of table nodes per step size before falling back to exact steps.
+    pub max_nodes: usize,
+    /// Number of step sizes whose tables are kept.
+    pub max_tables: usize,
+}
+
+impl Default for ZohTolerance {
+    fn default() -> Self {
+        ZohTolerance {
+            local: 1e-12,
+            degree: 5,
+            max_nodes: 4096,
+            max_tables: 4,
+        }
+    }
+}
+
+/// How a step size is propagated.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Scheme {
+    /// Interpolated table with node spacing `dt` and `nodes` nodes over the extended range;
+    /// `bound` is the a priori local error bound.
+    Table { dt: f64, nodes: usize, bound: f64 },
+    /// T does not enter the system (or the range is a point): one exponential per step size.
+    Constant,
+    /// A fresh exponential per step (the table would need more than `max_nodes` nodes).
+    Exact { nodes_needed: f64 },
+}
+
+struct StepTable {
+    h_bits: u64,
+    scheme: Scheme,
+    /// Grid origin (the node j = 0 sits at `t_origin`).
+    t_origin: f64,
+    dt: f64,
+    nodes: Vec<Option<DMatrix<f64>>>,
+}
+
+/// The propagator of one affine system over a T range (see the module docs).
+pub struct ZohPropagator {
+    /// The balanced generator D^-1 Z D (D diagonal, powers of two): bounds and exponentials
+    /// are computed in these coordinates.
+    zs0: DMatrix<f64>,
+    zs1: DMatrix<f64>,
+    scale: Vec<f64>,
+    n: usize,
+    m: usize,
+    t_lo: f64,
+    t_hi: f64,
+    tol: ZohTolerance,
+    z1_norm: f64,
+    tables: Vec<StepTable>,
+    v: DVector<f64>,
+    out: DVector<f64>,
+    /// Exponentials computed so far (for reporting).
+    exponentials: u64,
+}
+
+/// max over theta in [0, 1] of prod_{i = -(p-1)/2}^{(p+1)/2} |theta - i| (attained at 1/2).
+fn stencil_constant(p: usize) -> f64 {
+    let lo = -((p as i64 - 1) / 2);
+    (0..=p as i64)
+        .map(|k| (0.5 - (lo + k) as f64).abs())
+        .product()
+}
+
+fn factorial(k: usize) -> f64 {
+    (1..=k).map(|i| i as f64).product()
+}
+
+/// Osborne balancing: a diagonal D (powers of two, so scaling is exact) that equalizes the
+/// row and column norms of `m`; returns the diagonal of D.
+fn osborne(m: &DMatrix<f64>) -> Vec<f64> {
+    let n = m.nrows();
+    let mut d = vec![1.0f64; n];
+    for _sweep in 0..50 {
+        let mut changed = false;
+        for i in 0..n {
+            let (mut c, mut r) = (0.0, 0.0);
+            for j in 0..n {
+                if j != i {
+                    // entry of D^-1 M D at (j, i) and (i, j)
+                    c += (m[(j, i)] * d[i] / d[j]).abs();
+                    r += (m[(i, j)] * d[j] / d[i]).abs();
+                }
+            }
+            if c == 0.0 || r == 0.0 {
+                continue;
+            }
+            let mut f = 1.0;
+            let (mut cc, mut rr) = (c, r);
+            while cc < rr / 2.0 {
+                cc *= 2.0;
+                rr /= 2.0;
+                f *= 2.0;
+            }
+            while cc > rr * 2.0 {
+                cc /= 2.0;
+                rr *= 2.0;
+                f /= 2.0;
+            }
+            if (cc + rr) < 0.95 * (c + r) {
+                d[i] *= f;
+                changed = true;
+            }
+        }
+        if !changed {
+            break;
+        }
+    }
+    d
+}
+
+/// D^-1 M D for a diagonal D.
+fn similarity(m: &DMatrix<f64>, d: &[f64]) -> DMatrix<f64> {
+    DMatrix::from_fn(m.nrows(), m.ncols(), |i, j| m[(i, j)] * d[j] / d[i])
+}
+
+/// Logarithmic 2-norm: the largest eigenvalue of (Z + Z') / 2.
+fn log_norm(z: &DMatrix<f64>) -> f64 {
+    let s = (z + z.transpose()) * 0.5;
+    s.symmetric_eigenvalues()
+        .iter()
+        .cloned()
+        .fold(f64::NEG_INFINITY, f64::max)
+}
+
+impl ZohPropagator {
+    /// A propagator for `sys` with T in `[t_lo, t_hi]`.
+    pub fn new(sys: &AffineLinear, t_lo: f64, t_hi: f64, tol: ZohTolerance) -> Result<Self> {
+        if !(t_lo.is_finite() && t_hi.is_finite() && t_lo <= t_hi) {
+            return Err(Error::invalid("T range", format!("[{t_lo}, {t_hi}]")));
+        }
+        if tol.degree % 2 == 0 || tol.degree > 9 {
+            return Err(Error::invalid(
+                "degree",
+                format!("must be odd and <= 9, got {}", tol.degree),
+            ));
+        }
+        if !(tol.local > 0.0 && tol.local.is_finite()) || tol.max_nodes < tol.degree + 2 {
+            return Err(Error::invalid("tolerance", format!("{tol:?}")));
+        }
+        let (z0, z1) = sys.augmented();
+        let mid = 0.5 * (t_lo + t_hi);
+        let scale = osborne(&(&z0 + &z1 * mid));
+        let zs0 = similarity(&z0, &scale);
+        let zs1 = similarity(&z1, &scale);
+        let z1_norm = if z1.iter().all(|v| *v == 0.0) {
+            0.0
+        } else {
+            zs1.singular_values().max()
+        };
+        let (n, m) = (sys.nx(), sys.nw());
+        Ok(ZohPropagator {
+            zs0,
+            zs1,
+            scale,
+            n,
+            m,
+            t_lo,
+            t_hi,
+            tol,
+            z1_norm,
+            tables: Vec::new(),
+            v: DVector::zeros(n + m),
+            out: DVector::zeros(n),
+            exponentials: 0,
+        })
+    }
+
+    /// Number of matrix exponentials computed so far.
+    pub fn exponentials(&self) -> u64 {
+        self.exponentials
+    }
+
+    /// The scheme used for step size `h` (computing its table header if needed).
+    pub fn scheme(&mut self, h: f64) -> Result<Scheme> {
+        let k = self.table_index(h)?;
+        Ok(self.tables[k].scheme)
+    }
+
+    fn plan(&self, h: f64) -> (Scheme, f64, f64) {
+        let p = self.tol.degree;
+        let range = self.t_hi - self.t_lo;
+        if self.z1_norm == 0.0 || range == 0.0 {
+            return (Scheme::Constant, self.t_lo, 1.0);
+        }
+        let half = p.div_ceil(2) as f64;
+        // mu_2(Z(T)) is convex in T: its maximum over the extended range is at an end. The
+        // extension depends on dT, so bound it with a generous extension of the whole range.
+        let ext = range;
+        let mu = log_norm(&(&self.zs0 + &self.zs1 * (self.t_lo - ext)))
+            .max(log_norm(&(&self.zs0 + &self.zs1 * (self.t_hi + ext))))
+            .max(0.0);
+        let cp = stencil_constant(p);
+        let growth = (h * mu).exp();
+        let s = (self.tol.local * factorial(p + 1) / (cp * growth)).powf(1.0 / (p + 1) as f64);
+        let mut dt = s / (h * self.z1_norm);
+        if dt * half > ext {
+            dt = ext / half;
+        }
+        let cells = (range / dt).ceil().max(1.0);
+        let dt = range / cells;
+        let nodes = cells + 2.0 * half + 1.0;
+        if nodes > self.tol.max_nodes as f64 || !dt.is_finite() {
+            return (
+                Scheme::Exact {
+                    nodes_needed: nodes,
+                },
+                self.t_lo,
+                dt,
+            );
+        }
+        let bound = cp / factorial(p + 1) * (dt * h * self.z1_norm).powi(p as i32 + 1) * growth;
+        (
+            Scheme::Table {
+                dt,
+                nodes: nodes as usize,
+                bound,
+            },
+            self.t_lo - half * dt,
+            dt,
+        )
+    }
+
+    fn table_index(&mut self, h: f64) -> Result<usize> {
+        if !(h.is_finite() && h > 0.0) {
+            return Err(Error::invalid(
+                "step size",
+                format!("must be finite and > 0, got {h}"),
+            ));
+        }
+        let bits = h.to_bits();
+        if let Some(k) = self.tables.iter().position(|t| t.h_bits == bits) {
+            return Ok(k);
+        }
+        let (scheme, t_origin, dt) = self.plan(h);
+        let count = match scheme {
+            Scheme::Table { nodes, .. } => nodes,
+            Scheme::Constant => 1,
+            Scheme::Exact { .. } => 0,
+        };
+        if self.tables.len() >= self.tol.max_tables {
+            self.tables.remove(0);
+        }
+        self.tables.push(StepTable {
+            h_bits: bits,
+            scheme,
+            t_origin,
+            dt,
+            nodes: vec![None; count],
+        });
+        Ok(self.tables.len() - 1)
+    }
+
+    /// Top n rows of exp(Z(T) h).
+    fn exponential(&mut self, t: f64, h: f64) -> Result<DMatrix<f64>> {
+        self.exponentials += 1;
+        let z = (&self.zs0 + &self.zs1 * t) * h;
+        let es = z.exp();
+        let d = &self.scale;
+        let top = DMatrix::from_fn(self.n, es.ncols(), |i, j| es[(i, j)] * d[i] / d[j]);
+        if top.iter().any(|v| !v.is_finite()) {
+            return Err(Error::numerical(
+                "matrix exponential",
+                format!("non-finite step map at T = {t}, h = {h}"),
+            ));
+        }
+        Ok(top)
+    }
+
+    /// One step: `x <- Phi(T) x + Gamma(T) w` over a step of length `h`.
+    pub fn step(&mut self, x: &mut DVector<f64>, t: f64, w: &[f64], h: f64) -> Result<()> {
+        if x.len() != self.n || w.len() != self.m {
+            return Err(Error::dimension(
+                "state/input",
+                format!("{} states, {} inputs", self.n, self.m),
+                format!("{} states, {} inputs", x.len(), w.len()),
+            ));
+        }
+        if !t.is_finite() {
+            return Err(Error::invalid("T", format!("non-finite {t}")));
+        }
+        self.v.rows_mut(0, self.n).copy_from(x);
+        for (k, wk) in w.iter().enumerate() {
+            self.v[self.n + k] = *wk;
+        }
+        let k = self.table_index(h)?;
+        let scheme = self.tables[k].scheme;
+        match scheme {
+            Scheme::Exact { .. } => {
+                let e = self.exponential(t, h)?;
+                self.out.gemv(1.0, &e, &self.v, 0.0);
+            }
+            Scheme::Constant => {
+                if self.tables[k].nodes[0].is_none() {
+                    let e = self.exponential(self.t_lo, h)?;
+                    self.tables[k].nodes[0] = Some(e);
+                }
+                let e = self.tables[k].nodes[0].as_ref().expect("node just built");
+                self.out.gemv(1.0, e, &self.v, 0.0);
+            }
+            Scheme::Table { .. } => {
+                let p = self.tol.degree;
+                let (origin, dt, len) = {
+                    let tb = &self.tables[k];
+                    (tb.t_origin, tb.dt, tb.nodes.len())
+                };
+                // T is clamped to the range by the callers; clamp the stencil regardless.
+                let u = (t - origin) / dt;
+                let half = p.div_ceil(2);
+                let cell = (u.floor() as i64).clamp(half as i64 - 1, (len - half - 1) as i64);
+                let first = (cell - (half as i64 - 1)) as usize;
+                for j in first..=first + p {
+                    if self.tables[k].nodes[j].is_none() {
+                        let tj = origin + j as f64 * dt;
+                        let e = self.exponential(tj, h)?;
+                        self.tables[k].nodes[j] = Some(e);
+                    }
+                }
+                let tb = &self.tables[k];
+                self.out.fill(0.0);
+                for i in 0..=p {
+                    let xi = (first + i) as f64;
+                    let mut l = 1.0;
+                    for jj in 0..=p {
+                        if jj != i {
+                            let xj = (first + jj) as f64;
+                            l *= (u - xj) / (xi - xj);
+                        }
+                    }
+                    if l != 0.0 {
+                        let e = tb.nodes[first + i].as_ref().expect("node built above");
+                        self.out.gemv(l, e, &self.v, 1.0);
+                    }
+                }
+            }
+        }
+        x.copy_from(&self.out);
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn toy() -> AffineLinear {
+        // a stiff, strongly scheduled 3-state system with one input
+        let a0 =
+            DMatrix::from_row_slice(3, 3, &[-1.0, 2.0, 0.0, -2.0, -1.0, 1.0, 0.0, 0.0, -300.0]);
+        let a1 = DMatrix::from_row_slice(3, 3, &[1e-4, 0.0, 0.0, 0.0, 1e-4, 0.0, 0.0, 0.0, -0.1]);
+        let b0 = DMatrix::from_row_slice(3, 1, &[0.0, 1.0, 1.0]);
+        let b1 = DMatrix::from_row_slice(3, 1, &[0.0, 1e-4, 0.0]);
+        let c0 = DMatrix::from_row_slice(1, 3, &[1.0, 0.0, 0.0]);
+        let c1 = DMatrix::zeros(1, 3);
+        AffineLinear::new(
+            a0,
+            a1,
+            b0,
+            b1,
+            c0,
+            c1,
+            DMatrix::zeros(1, 1),
+            DMatrix::zeros(1, 1),
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn stencil_constants() {
+        assert!((stencil_constant(3) - 0.5625).abs() < 1e-15);
+        assert!((stencil_constant(5) - 3.515625).abs() < 1e-12);
+        assert!((stencil_constant(1) - 0.25).abs() < 1e-15);
+    }
+
+    #[test]
+    fn table_matches_fresh_exponential_within_the_bound() {
+        let sys = toy();
+        let mut prop = ZohPropagator::new(&sys, 0.0, 5000.0, ZohTolerance::default()).unwrap();
+        let h = 1e-3;
+        let bound = match prop.scheme(h).unwrap() {
+            Scheme::Table { bound, .. } => bound,
+            s => panic!("expected a table, got {s:?}"),
+        };
+        for &t in &[0.0, 0.3, 1234.567, 2500.0, 4999.99, 5000.0] {
+            let x0 = DVector::from_column_slice(&[0.3, -0.2, 0.7]);
+            let mut x = x0.clone();
+            prop.step(&mut x, t, &[0.5], h).unwrap();
+            let (z0, z1) = sys.augmented();
+            let z = (&z0 + &z1 * t) * h;
+            let e = z.exp();
+            let v = DVector::from_column_slice(&[0.3, -0.2, 0.7, 0.5]);
+            let exact = e.rows(0, 3) * &v;
+            let d = &prop.scale;
+            let dinv = |u: &DVector<f64>| DVector::from_fn(u.len(), |i, _| u[i] / d[i]);
+            let err = dinv(&(&x - &exact)).norm() / dinv(&v).norm();
+            assert!(
+                err <= bound.max(1e-15) * 1.01 + 1e-15,
+                "T {t}: err {err:e} > bound {bound:e}"
+            );
+        }
+    }
+
+    #[test]
+    fn steps_are_history_independent() {
+        let sys = toy();
+        let mut a = ZohPropagator::new(&sys, 0.0, 5000.0, ZohTolerance::default()).unwrap();
+        let mut b = ZohPropagator::new(&sys, 0.0, 5000.0, ZohTolerance::default()).unwrap();
+        let mut xa = DVector::from_column_slice(&[1.0, 0.0, 0.0]);
+        // b visits other cells first
+        let mut scratch = xa.clone();
+        for t in [4000.0, 100.0, 3000.0] {
+            b.step(&mut scratch, t, &[1.0], 1e-3).unwrap();
+        }
+        let mut xb = xa.clone();
+        a.step(&mut xa, 1777.0, &[0.2], 1e-3).unwrap();
+        b.step(&mut xb, 1777.0, &[0.2], 1e-3).unwrap();
+        assert_eq!(xa.as_slice(), xb.as_slice());
+    }
+
+    #[test]
+    fn refuses_bad_step_size() {
+        let mut p = ZohPropagator::new(&toy(), 0.0, 1.0, ZohTolerance::default()).unwrap();
+        let mut x = DVector::zeros(3);
+        assert!(p.step(&mut x, 0.0, &[0.0], 0.0).is_err());
+        assert!(p.step(&mut x, 0.0, &[0.0], f64::NAN).is_err());
+    }
+}
