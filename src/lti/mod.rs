@@ -1,6 +1,7 @@
 //! Linear time-invariant toolkit over nalgebra.
 
 pub mod balance;
+pub mod expm;
 pub mod hinf;
 mod linalg;
 pub mod lyap;
@@ -10,6 +11,7 @@ pub mod ss;
 pub mod tf;
 
 pub use balance::{balanced_realization, state_scaling};
+pub use expm::{expm, zoh};
 pub use hinf::{hinf_norm, sigma_max_at, sigma_sweep, HinfNorm, HINF_RTOL};
 pub use lyap::{controllability_gramian, lyap, observability_gramian};
 pub use modes::{modes, modes_of, Mode};
