@@ -13,7 +13,7 @@ use crate::error::{check_finite, Error, Result};
 /// Pade degrees and their backward-error thresholds theta_m (Higham 2005, Table 2.3).
 const THETA: [(usize, f64); 5] = [
     (3, 1.495585217958292e-2),
-    (5, 2.539398330063230e-1),
+    (5, 2.539_398_330_063_23e-1),
     (7, 9.504178996162932e-1),
     (9, 2.097847961257068e0),
     (13, 5.371920351148152e0),
