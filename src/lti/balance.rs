@@ -18,8 +18,12 @@ use crate::error::{Error, Result};
 /// Diagonal state scaling by powers of 2 balancing `[[A, B], [C, 0]]` (Osborne iteration on
 /// 2-norms of the off-diagonal parts). Returns the scaled system and `diag(T)` with
 /// `x = T z`: `A_z = T^-1 A T`, `B_z = T^-1 B`, `C_z = C T`, `D_z = D`.
+/// A system failing [`StateSpace::validate`] is returned unscaled (`T = I`).
 pub fn state_scaling(sys: &StateSpace) -> (StateSpace, DVector<f64>) {
     let n = sys.nx();
+    if sys.validate().is_err() {
+        return (sys.clone(), DVector::from_element(n, 1.0));
+    }
     let (mut a, mut b, mut c) = (sys.a.clone(), sys.b.clone(), sys.c.clone());
     let mut t = DVector::from_element(n, 1.0);
     for _sweep in 0..200 {
@@ -83,6 +87,7 @@ pub fn state_scaling(sys: &StateSpace) -> (StateSpace, DVector<f64>) {
 /// (smallest HSV below 1e-12 of the largest), since balancing them is ill-conditioned.
 /// Two passes (the second on the already nearly balanced result) for accuracy.
 pub fn balanced_realization(sys: &StateSpace) -> Result<(StateSpace, DVector<f64>)> {
+    sys.validate()?;
     if sys.nx() == 0 {
         return Ok((sys.clone(), DVector::zeros(0)));
     }

@@ -137,6 +137,7 @@ pub fn zoh(sys: &StateSpace, dt: f64) -> Result<(DMatrix<f64>, DMatrix<f64>)> {
             format!("{dt} (need a finite step > 0)"),
         ));
     }
+    sys.validate()?;
     let (n, m) = (sys.nx(), sys.nu());
     let mut big = DMatrix::zeros(n + m, n + m);
     big.view_mut((0, 0), (n, n)).copy_from(&(&sys.a * dt));

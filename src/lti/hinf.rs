@@ -9,6 +9,7 @@
 
 use nalgebra::{Complex, DMatrix};
 
+use super::balance::state_scaling;
 use super::linalg::{sigma_max_complex, singular_values};
 use super::ss::StateSpace;
 use crate::error::{Error, Result};
@@ -31,6 +32,7 @@ pub fn sigma_max_at(sys: &StateSpace, w_rad_s: f64) -> Result<f64> {
     if w_rad_s.is_nan() {
         return Err(Error::invalid("w", "NaN frequency"));
     }
+    sys.validate()?;
     if w_rad_s.is_infinite() {
         return Ok(singular_values(&sys.d, "sigma_max_at")?
             .first()
@@ -60,6 +62,7 @@ pub fn hinf_norm(sys: &StateSpace, rtol: f64) -> Result<HinfNorm> {
             format!("{rtol} (need 0 < rtol < 0.1)"),
         ));
     }
+    sys.validate()?;
     let n = sys.nx();
     let sd = sigma_max_at(sys, f64::INFINITY)?;
     if n == 0 {
@@ -75,6 +78,9 @@ pub fn hinf_norm(sys: &StateSpace, rtol: f64) -> Result<HinfNorm> {
             format!("unstable: H-infinity norm is infinite (spectral abscissa {sa:.3e})"),
         ));
     }
+    // A power-of-2 diagonal state scaling (exact, TF unchanged) conditions the Hamiltonian.
+    let (scaled, _) = state_scaling(sys);
+    let sys = &scaled;
     // Initial lower bound: w = inf, w = 0, and each pole's |p| and Im(p).
     let (mut lb, mut wpk) = (sd, f64::INFINITY);
     let mut cands = vec![0.0];
@@ -403,6 +409,27 @@ mod tests {
         let at_peak = sigma_max_at(&sys, h.peak_frequency_rad_s).unwrap();
         assert!(rel(at_peak, h.value) < 1e-12);
         assert!(rel(eval(h.peak_frequency_rad_s), h.value) < 1e-9);
+    }
+
+    #[test]
+    fn seed_weights_against_tf_sweep() {
+        // SPEC 2.5 weights through their balanced realizations, against a dense sweep of the
+        // rational function itself (Horner): W_k tends to 100 as w -> inf, W_p peaks near 1 rad/s.
+        let wk = TransferFunction::from_zpk(&[-25.0, -1.0], &[-1000.0, -0.03], 100.0).unwrap();
+        let wp = TransferFunction::from_zpk(&[-100.0, -0.01], &[-1.0, -1.0], 1.0).unwrap();
+        for tf in [wk, wp] {
+            let ss = tf.to_balanced_ss().unwrap();
+            let h = hinf_norm(&ss, HINF_RTOL).unwrap();
+            let f = |lw: f64| tf.eval(Complex::new(0.0, 10f64.powf(lw))).norm();
+            let at_inf =
+                (tf.num.len() == tf.den.len()) as u8 as f64 * (tf.num[0] / tf.den[0]).abs();
+            let sweep = dense_peak_of(&f, tf.eval(Complex::new(0.0, 0.0)).norm(), at_inf);
+            eprintln!(
+                "weight hinf {} at {} rad/s, sweep {sweep}",
+                h.value, h.peak_frequency_rad_s
+            );
+            assert!(h.value >= sweep * (1.0 - 2e-6) && rel(h.value, sweep) <= 1e-4);
+        }
     }
 
     #[test]

@@ -105,6 +105,7 @@ pub fn observability_gramian(sys: &StateSpace) -> Result<DMatrix<f64>> {
 }
 
 fn require_stable(sys: &StateSpace, routine: &str) -> Result<()> {
+    sys.validate()?;
     if sys.nx() > 0 && !sys.is_stable(0.0) {
         return Err(Error::numerical(
             routine,

@@ -70,6 +70,7 @@ pub fn modes_of(a: &DMatrix<f64>) -> Result<Vec<Mode>> {
 
 /// Modes of a system's A matrix (see [`modes_of`]).
 pub fn modes(sys: &StateSpace) -> Result<Vec<Mode>> {
+    sys.validate()?;
     modes_of(&sys.a)
 }
 

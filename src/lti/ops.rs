@@ -21,6 +21,7 @@ pub fn static_interconnect(
     f: &DMatrix<f64>,
     h: &DMatrix<f64>,
 ) -> Result<StateSpace> {
+    sys.validate()?;
     let (m, p) = (sys.nu(), sys.ny());
     if e.nrows() != m {
         return Err(Error::dimension("E", format!("{m} rows"), shape(e)));
@@ -89,6 +90,8 @@ fn eye_at(rows: usize, cols: usize, r0: usize, c0: usize, k: usize, sign: f64) -
 
 /// Series connection `y = G2 (G1 u)`: transfer `G2(s) G1(s)`. Needs `ny(G1) = nu(G2)`.
 pub fn series(g1: &StateSpace, g2: &StateSpace) -> Result<StateSpace> {
+    g1.validate()?;
+    g2.validate()?;
     if g1.ny() != g2.nu() {
         return Err(Error::dimension("series: inputs of G2", g1.ny(), g2.nu()));
     }
@@ -102,6 +105,8 @@ pub fn series(g1: &StateSpace, g2: &StateSpace) -> Result<StateSpace> {
 
 /// Parallel connection `y = G1 u + G2 u`: transfer `G1(s) + G2(s)` (same sizes).
 pub fn parallel(g1: &StateSpace, g2: &StateSpace) -> Result<StateSpace> {
+    g1.validate()?;
+    g2.validate()?;
     if g1.nu() != g2.nu() || g1.ny() != g2.ny() {
         return Err(Error::dimension(
             "parallel: G2",
@@ -118,6 +123,8 @@ pub fn parallel(g1: &StateSpace, g2: &StateSpace) -> Result<StateSpace> {
 
 /// Horizontal concatenation `[G1 G2]`: inputs `[u1; u2]`, `y = G1 u1 + G2 u2` (same ny).
 pub fn hstack(g1: &StateSpace, g2: &StateSpace) -> Result<StateSpace> {
+    g1.validate()?;
+    g2.validate()?;
     if g1.ny() != g2.ny() {
         return Err(Error::dimension("hstack: outputs of G2", g1.ny(), g2.ny()));
     }
@@ -129,6 +136,8 @@ pub fn hstack(g1: &StateSpace, g2: &StateSpace) -> Result<StateSpace> {
 
 /// Vertical concatenation `[G1; G2]`: shared input u, stacked outputs `[G1 u; G2 u]` (same nu).
 pub fn vstack(g1: &StateSpace, g2: &StateSpace) -> Result<StateSpace> {
+    g1.validate()?;
+    g2.validate()?;
     if g1.nu() != g2.nu() {
         return Err(Error::dimension("vstack: inputs of G2", g1.nu(), g2.nu()));
     }
@@ -141,6 +150,8 @@ pub fn vstack(g1: &StateSpace, g2: &StateSpace) -> Result<StateSpace> {
 /// Negative feedback `u = r - K y`, `y = G u`: transfer `(I + G K)^-1 G` from r to y.
 /// Needs `nu(K) = ny(G)`, `ny(K) = nu(G)`; refuses an ill-posed loop (`I + D_G D_K` singular).
 pub fn feedback(g: &StateSpace, k: &StateSpace) -> Result<StateSpace> {
+    g.validate()?;
+    k.validate()?;
     if k.nu() != g.ny() || k.ny() != g.nu() {
         return Err(Error::dimension(
             "feedback: K",
@@ -164,6 +175,8 @@ pub fn feedback(g: &StateSpace, k: &StateSpace) -> Result<StateSpace> {
 ///   K21 (I - P22 K11)^-1 P21,            K22 + K21 P22 (I - K11 P22)^-1 K12]`.
 /// States `[x_P; x_K]`.
 pub fn star(p: &StateSpace, k: &StateSpace, nu: usize, ny: usize) -> Result<StateSpace> {
+    p.validate()?;
+    k.validate()?;
     if nu > p.nu() || ny > p.ny() || ny > k.nu() || nu > k.ny() {
         return Err(Error::invalid(
             "star",
@@ -193,6 +206,8 @@ pub fn star(p: &StateSpace, k: &StateSpace, nu: usize, ny: usize) -> Result<Stat
 /// Lower LFT `F_l(P, K) = P11 + P12 K (I - P22 K)^-1 P21`; K's sizes fix the partition
 /// (P's last `nu(K)` outputs are y, P's last `ny(K)` inputs are u). States `[x_P; x_K]`.
 pub fn lft_lower(p: &StateSpace, k: &StateSpace) -> Result<StateSpace> {
+    p.validate()?;
+    k.validate()?;
     if k.ny() > p.nu() || k.nu() > p.ny() {
         return Err(Error::dimension(
             "lft_lower: K",
@@ -207,6 +222,8 @@ pub fn lft_lower(p: &StateSpace, k: &StateSpace) -> Result<StateSpace> {
 /// partition (P's first `nu(Delta)` outputs feed Delta, Delta drives P's first `ny(Delta)`
 /// inputs). States `[x_P; x_Delta]`.
 pub fn lft_upper(p: &StateSpace, delta: &StateSpace) -> Result<StateSpace> {
+    p.validate()?;
+    delta.validate()?;
     if delta.ny() > p.nu() || delta.nu() > p.ny() {
         return Err(Error::dimension(
             "lft_upper: Delta",
@@ -234,6 +251,7 @@ pub fn lft_upper(p: &StateSpace, delta: &StateSpace) -> Result<StateSpace> {
 
 /// Sub-system with the given output and input indices (in that order; repeats allowed).
 pub fn select(sys: &StateSpace, outputs: &[usize], inputs: &[usize]) -> Result<StateSpace> {
+    sys.validate()?;
     if let Some(&i) = outputs.iter().find(|&&i| i >= sys.ny()) {
         return Err(Error::invalid(
             "outputs",
@@ -258,6 +276,7 @@ pub fn select(sys: &StateSpace, outputs: &[usize], inputs: &[usize]) -> Result<S
 /// Similarity transform with `x = T z`: `(T^-1 A T, T^-1 B, C T, D)`. Refuses a singular
 /// (rcond < 1e-14) or mis-sized T.
 pub fn transform(sys: &StateSpace, t: &DMatrix<f64>) -> Result<StateSpace> {
+    sys.validate()?;
     let n = sys.nx();
     if t.shape() != (n, n) {
         return Err(Error::dimension("T", format!("{n}x{n}"), shape(t)));
@@ -458,5 +477,37 @@ mod tests {
         }
         assert!(select(&g, &[3], &[0]).is_err());
         assert!(transform(&g, &DMatrix::zeros(4, 4)).is_err());
+    }
+
+    #[test]
+    fn hand_built_invalid_systems_are_refused_not_panicked() {
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let good = rsys(2, 1, 1, &mut rng);
+        let mut bad = good.clone();
+        bad.b = DMatrix::zeros(3, 1); // wrong rows
+        let mut nan = good.clone();
+        nan.a[(0, 1)] = f64::NAN;
+        for x in [&bad, &nan] {
+            assert!(x.validate().is_err());
+            assert!(series(x, &good).is_err() && series(&good, x).is_err());
+            assert!(parallel(x, &good).is_err() && feedback(x, &good).is_err());
+            assert!(lft_lower(x, &good).is_err() && lft_upper(x, &good).is_err());
+            assert!(hstack(x, &good).is_err() && vstack(x, &good).is_err());
+            assert!(
+                select(x, &[0], &[0]).is_err() && transform(x, &DMatrix::identity(2, 2)).is_err()
+            );
+            assert!(x.eval(Complex::new(0.0, 1.0)).is_err());
+            assert!(crate::lti::hinf::hinf_norm(x, 1e-6).is_err());
+            assert!(crate::lti::hinf::sigma_max_at(x, f64::INFINITY).is_err());
+            assert!(crate::lti::lyap::controllability_gramian(x).is_err());
+            assert!(crate::lti::balance::balanced_realization(x).is_err());
+            assert!(crate::lti::expm::zoh(x, 0.1).is_err());
+            assert!(crate::lti::modes::modes(x).is_err());
+            assert!(crate::lti::balance::state_scaling(x)
+                .1
+                .iter()
+                .all(|&t| t == 1.0));
+        }
+        assert!(nan.spectral_abscissa().is_nan() && !nan.is_stable(0.0));
     }
 }

@@ -20,27 +20,36 @@ pub struct StateSpace {
 impl StateSpace {
     /// Build a system, refusing mismatched dimensions and NaN/Inf entries (naming the matrix).
     pub fn new(a: DMatrix<f64>, b: DMatrix<f64>, c: DMatrix<f64>, d: DMatrix<f64>) -> Result<Self> {
+        let sys = StateSpace { a, b, c, d };
+        sys.validate()?;
+        Ok(sys)
+    }
+
+    /// Re-check the invariants of [`StateSpace::new`] (the fields are public, so a value
+    /// may have been assembled by hand). Every public routine of `lti` calls this first.
+    pub fn validate(&self) -> Result<()> {
+        let (a, b, c, d) = (&self.a, &self.b, &self.c, &self.d);
         let n = a.nrows();
         if a.ncols() != n {
-            return Err(Error::dimension("A", format!("{n}x{n}"), shape(&a)));
+            return Err(Error::dimension("A", format!("{n}x{n}"), shape(a)));
         }
         if b.nrows() != n {
-            return Err(Error::dimension("B", format!("{n} rows"), shape(&b)));
+            return Err(Error::dimension("B", format!("{n} rows"), shape(b)));
         }
         if c.ncols() != n {
-            return Err(Error::dimension("C", format!("{n} columns"), shape(&c)));
+            return Err(Error::dimension("C", format!("{n} columns"), shape(c)));
         }
         if d.nrows() != c.nrows() || d.ncols() != b.ncols() {
             return Err(Error::dimension(
                 "D",
                 format!("{}x{}", c.nrows(), b.ncols()),
-                shape(&d),
+                shape(d),
             ));
         }
-        for (name, m) in [("A", &a), ("B", &b), ("C", &c), ("D", &d)] {
+        for (name, m) in [("A", a), ("B", b), ("C", c), ("D", d)] {
             check_finite(name, m)?;
         }
-        Ok(StateSpace { a, b, c, d })
+        Ok(())
     }
 
     /// A static gain `y = D u` (no states).
@@ -68,19 +77,31 @@ impl StateSpace {
     }
 
     /// Eigenvalues of A (the poles when the realization is minimal).
+    /// NaN entries flag a failure (non-square or non-finite A, no convergence), so that
+    /// [`Self::spectral_abscissa`] is NaN and [`Self::is_stable`] false.
     pub fn poles(&self) -> Vec<Complex<f64>> {
-        if self.nx() == 0 {
+        let n = self.nx();
+        if n == 0 {
             return Vec::new();
         }
-        self.a.complex_eigenvalues().iter().copied().collect()
+        let nan = vec![Complex::new(f64::NAN, f64::NAN); n];
+        if self.a.ncols() != n || self.a.iter().any(|v| !v.is_finite()) {
+            return nan;
+        }
+        match nalgebra::linalg::Schur::try_new(self.a.clone(), f64::EPSILON, 1000 * (n + 10)) {
+            Some(schur) => schur.complex_eigenvalues().iter().copied().collect(),
+            None => nan,
+        }
     }
 
-    /// Largest real part of the poles (`-inf` for a static gain).
+    /// Largest real part of the poles (`-inf` for a static gain, NaN if the eigenvalues
+    /// could not be computed).
     pub fn spectral_abscissa(&self) -> f64 {
-        self.poles()
-            .iter()
-            .map(|p| p.re)
-            .fold(f64::NEG_INFINITY, f64::max)
+        let poles = self.poles();
+        if poles.iter().any(|p| p.re.is_nan()) {
+            return f64::NAN;
+        }
+        poles.iter().map(|p| p.re).fold(f64::NEG_INFINITY, f64::max)
     }
 
     /// Whether every pole has a real part below `-margin`.
@@ -91,6 +112,13 @@ impl StateSpace {
     /// Transfer matrix `G(s) = C (sI - A)^-1 B + D` at a complex point `s`.
     /// Fails when `s` is (numerically) an eigenvalue of A.
     pub fn eval(&self, s: Complex<f64>) -> Result<CMatrix> {
+        self.validate()?;
+        if !(s.re.is_finite() && s.im.is_finite()) {
+            return Err(Error::invalid(
+                "s",
+                format!("non-finite evaluation point {s}"),
+            ));
+        }
         let n = self.nx();
         let d = self.d.map(|v| Complex::new(v, 0.0));
         if n == 0 {

@@ -204,12 +204,19 @@ mod tests {
         for (i, j) in [(0, 1), (1, 0)] {
             assert!(wc[(i, j)].abs() <= 1e-8 * scale && wo[(i, j)].abs() <= 1e-8 * scale);
         }
+        let mut worst: f64 = 0.0;
         for w in logspace(-3.0, 5.0, 20) {
             let s = Complex::new(0.0, w);
             let h = ss.eval(s).unwrap()[(0, 0)];
             let e = g.eval(s);
+            worst = worst.max((h - e).norm() / e.norm());
             assert!((h - e).norm() <= 1e-10 * e.norm(), "w={w}: {h} vs {e}");
         }
+        eprintln!(
+            "W_k balanced: |Wc-Wo|/|Wc| = {:.2e}, offdiag {:.2e}, tf rel err {worst:.2e}",
+            (&wc - &wo).norm() / scale,
+            wc[(0, 1)].abs().max(wo[(0, 1)].abs()) / scale
+        );
     }
 
     #[test]
