@@ -211,6 +211,11 @@ mod tests {
         let wc = controllability_gramian(&bal).unwrap();
         let wo = observability_gramian(&bal).unwrap();
         let sd = DMatrix::from_diagonal(&hsv);
+        eprintln!(
+            "balanced 8-state: |Wc-S| {:.2e} |Wo-S| {:.2e}",
+            (&wc - &sd).norm() / sd.norm(),
+            (&wo - &sd).norm() / sd.norm()
+        );
         assert!((&wc - &sd).norm() / sd.norm() < 1e-10);
         assert!((&wo - &sd).norm() / sd.norm() < 1e-10);
         for k in 0..10 {

@@ -173,6 +173,7 @@ mod tests {
             let e =
                 &v * DMatrix::from_fn(n, n, |i, j| if i == j { lam[i].exp() } else { 0.0 }) * &vi;
             let r = rel(&expm(&a).unwrap(), &e);
+            eprintln!("expm eig route n={n}: {r:.2e}");
             assert!(r < 1e-12, "n={n} spread={spread}: {r:.2e}");
         }
     }
@@ -193,6 +194,7 @@ mod tests {
                 ],
             );
             let r = rel(&expm(&m).unwrap(), &ex);
+            eprintln!("expm triangular: {r:.2e}");
             assert!(r < 1e-12, "({a},{b},{c}): {r:.2e}");
         }
         // Rotation-dilation [[s, -w], [w, s]] -> e^s [[cos w, -sin w], [sin w, cos w]].
@@ -201,6 +203,7 @@ mod tests {
             let (co, si) = (w.cos() * s.exp(), w.sin() * s.exp());
             let ex = DMatrix::from_row_slice(2, 2, &[co, -si, si, co]);
             let r = rel(&expm(&m).unwrap(), &ex);
+            eprintln!("expm rotation: {r:.2e}");
             assert!(r < 1e-12, "rotation ({s},{w}): {r:.2e}");
         }
         assert_eq!(

@@ -207,6 +207,7 @@ mod tests {
             let h = hinf_norm(&second_order(k, w, z), HINF_RTOL).unwrap();
             let exact = k / (2.0 * z * (1.0 - z * z).sqrt());
             let wpk = w * (1.0 - 2.0 * z * z).sqrt();
+            eprintln!("2nd order zeta {z}: rel err {:.2e}", rel(h.value, exact));
             assert!(
                 rel(h.value, exact) <= 2e-6,
                 "zeta {z}: {} vs {exact}",

@@ -144,6 +144,7 @@ mod tests {
             let x = lyap(&a, &q).unwrap();
             let res = (&a * &x + &x * a.transpose() + &q).norm();
             let rel = res / (a.norm() * x.norm() + q.norm());
+            eprintln!("lyap n={n} rel residual {rel:.2e}");
             assert!(rel < 1e-13, "n={n} rel residual {rel:.2e}");
         }
     }

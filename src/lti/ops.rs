@@ -336,6 +336,7 @@ mod tests {
     fn check(sys: &StateSpace, s: Complex<f64>, expect: &CMatrix) {
         let got = sys.eval(s).unwrap();
         let r = rel_diff_c(&got, expect);
+        eprintln!("ops rel err {r:.2e}");
         assert!(r < TOL, "rel err {r:.2e} at {s}");
     }
 
