@@ -156,7 +156,11 @@ impl ControllerFile {
         }
         let np = self.parameter_names.len();
         if self.parameter_bounds.len() != np {
-            return Err(Error::dimension("parameter_bounds", np, self.parameter_bounds.len()));
+            return Err(Error::dimension(
+                "parameter_bounds",
+                np,
+                self.parameter_bounds.len(),
+            ));
         }
         for (k, [lo, hi]) in self.parameter_bounds.iter().enumerate() {
             if !(lo.is_finite() && hi.is_finite() && lo < hi) {
@@ -167,11 +171,21 @@ impl ControllerFile {
             }
         }
         if self.vertices.len() != 1usize << np {
-            return Err(Error::dimension("vertices", 1usize << np, self.vertices.len()));
+            return Err(Error::dimension(
+                "vertices",
+                1usize << np,
+                self.vertices.len(),
+            ));
         }
-        for (name, v) in [("gamma", self.gamma), ("gamma_certified", self.gamma_certified)] {
+        for (name, v) in [
+            ("gamma", self.gamma),
+            ("gamma_certified", self.gamma_certified),
+        ] {
             if !(v.is_finite() && v > 0.0) {
-                return Err(Error::invalid(name, format!("must be finite and positive, got {v}")));
+                return Err(Error::invalid(
+                    name,
+                    format!("must be finite and positive, got {v}"),
+                ));
             }
         }
         for (i, _) in self.vertices.iter().enumerate() {
