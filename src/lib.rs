@@ -23,4 +23,6 @@ pub mod sim;
 #[cfg(feature = "sdp")]
 pub mod sdp;
 #[cfg(feature = "sdp")]
+pub mod analysis;
+#[cfg(feature = "sdp")]
 pub mod synthesis;

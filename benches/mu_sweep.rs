@@ -1,0 +1,169 @@
+//! Benchmark of the mixed-mu sweep (issue 5 acceptance): 200 log-spaced frequencies over
+//! 1e-2 .. 1e3 rad/s (plus peak refinement) at two "temperatures" of a closed-loop-like
+//! random stable system with the SPEC 4 structure {delta1 I2 real, delta2 I2 real, 1x1
+//! complex, 2x3 full complex performance block} (M is 7 x 8).
+//!
+//! Run: `OPENBLAS_NUM_THREADS=1 CARGO_TARGET_DIR=... cargo bench --bench mu_sweep`.
+//! It prints the sweep times (the two temperatures one after the other, and in two threads),
+//! and writes `target/mu_baseline_input.json` (10 frequencies: M and the upper bound) for
+//! `benches/mu_baseline.py`, which recomputes the same bound with cvxpy.
+
+use std::time::Instant;
+
+use hyperlpv::analysis::{
+    default_grid, mu_sweep_ss, mu_upper, Block, BlockStructure, MuSweep, MuSweepOptions,
+    MuUpperOptions,
+};
+use hyperlpv::lti::StateSpace;
+use nalgebra::DMatrix;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// A stable modal system: lightly damped modes between 0.3 and 80 rad/s and two real poles;
+/// `shift` scales the mode frequencies and damping like a temperature change would.
+fn system(shift: f64) -> StateSpace {
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let nx = 12;
+    let mut a = DMatrix::zeros(nx, nx);
+    let modes = [(0.3, 0.3), (2.0, 0.1), (8.0, 0.05), (17.6, 0.027), (80.0, 0.2)];
+    for (k, &(w, z)) in modes.iter().enumerate() {
+        let (w, z) = (w * shift, z * shift);
+        let i = 2 * k;
+        a[(i, i)] = -z * w;
+        a[(i + 1, i + 1)] = -z * w;
+        a[(i, i + 1)] = w;
+        a[(i + 1, i)] = -w;
+    }
+    a[(10, 10)] = -0.05;
+    a[(11, 11)] = -300.0;
+    let mut r = |rows: usize, cols: usize, s: f64| {
+        DMatrix::from_fn(rows, cols, |_, _| s * (2.0 * rng.random::<f64>() - 1.0))
+    };
+    let b = r(nx, 8, 1.0);
+    let c = r(7, nx, 0.3);
+    let d = r(7, 8, 0.1);
+    StateSpace::new(a, b, c, d).expect("valid system")
+}
+
+fn structure() -> BlockStructure {
+    BlockStructure::new(vec![
+        Block::real(2),
+        Block::real(2),
+        Block::complex(1),
+        Block::full(2, 3),
+    ])
+    .expect("valid structure")
+}
+
+fn report(name: &str, s: &MuSweep) {
+    println!(
+        "  {name}: {} points, upper peak {:.5} at {:.4} rad/s, lower peak {:.5} at {:.4} rad/s, \
+         {} SDP solves, {} not converged, {} notes",
+        s.points.len(),
+        s.upper_peak.1,
+        s.upper_peak.0,
+        s.lower_peak.1,
+        s.lower_peak.0,
+        s.sdp_solves,
+        s.points.iter().filter(|p| !p.converged).count(),
+        s.notes.len()
+    );
+    let worst = s
+        .points
+        .iter()
+        .filter(|p| p.lower > 0.0)
+        .map(|p| p.upper / p.lower)
+        .fold(1.0, f64::max);
+    println!("  {name}: worst upper/lower ratio over points with a lower bound: {worst:.4}");
+}
+
+fn main() {
+    // SAFETY: set before any solver call, single-threaded at this point.
+    unsafe { std::env::set_var("OPENBLAS_NUM_THREADS", "1") };
+    let s = structure();
+    let grid = default_grid();
+    let systems = [system(1.0), system(0.8)];
+    let opts = MuSweepOptions::default();
+    println!("mu sweep benchmark: M 7x8, structure {{real I2, real I2, complex 1x1, full 2x3}}");
+
+    let t0 = Instant::now();
+    let seq: Vec<MuSweep> = systems
+        .iter()
+        .map(|g| mu_sweep_ss(&s, g, &grid, &opts).expect("sweep"))
+        .collect();
+    let t_seq = t0.elapsed().as_secs_f64();
+    println!(
+        "sequential: 2 x {} frequencies (+ refinement): {t_seq:.3} s",
+        grid.len()
+    );
+    report("T0", &seq[0]);
+    report("T1", &seq[1]);
+
+    let t0 = Instant::now();
+    let par: Vec<MuSweep> = std::thread::scope(|sc| {
+        let hs: Vec<_> = systems
+            .iter()
+            .map(|g| {
+                let (s, grid) = (&s, &grid);
+                sc.spawn(move || mu_sweep_ss(s, g, grid, &opts).expect("sweep"))
+            })
+            .collect();
+        hs.into_iter().map(|h| h.join().expect("thread")).collect()
+    });
+    let t_par = t0.elapsed().as_secs_f64();
+    println!("two threads (one per temperature): {t_par:.3} s");
+    assert_eq!(par[0].upper_peak, seq[0].upper_peak);
+
+    let uopts = MuSweepOptions {
+        with_lower: false,
+        ..opts
+    };
+    let t0 = Instant::now();
+    for g in &systems {
+        mu_sweep_ss(&s, g, &grid, &uopts).expect("sweep");
+    }
+    println!(
+        "upper bound only, sequential: {:.3} s",
+        t0.elapsed().as_secs_f64()
+    );
+
+    // Cold-start (no warm start) accuracy reference: a tight tolerance at 10 frequencies.
+    let tight = MuUpperOptions {
+        rel_tol: 1e-7,
+        max_iter: 100,
+        ..MuUpperOptions::default()
+    };
+    let mut rows = Vec::new();
+    let mut worst: f64 = 0.0;
+    for k in (0..grid.len()).step_by(20) {
+        let w = grid[k];
+        let m = systems[0].freq_response(w).expect("response");
+        let ub_sweep = seq[0]
+            .points
+            .iter()
+            .find(|p| p.w == w)
+            .expect("grid point")
+            .upper;
+        let ub_tight = mu_upper(&s, &m, &tight).expect("upper").beta;
+        worst = worst.max((ub_sweep - ub_tight) / ub_tight);
+        rows.push(serde_json::json!({
+            "w": w,
+            "re": (0..7).map(|i| (0..8).map(|j| m[(i, j)].re).collect::<Vec<_>>()).collect::<Vec<_>>(),
+            "im": (0..7).map(|i| (0..8).map(|j| m[(i, j)].im).collect::<Vec<_>>()).collect::<Vec<_>>(),
+            "upper_sweep": ub_sweep,
+            "upper_tight": ub_tight,
+        }));
+    }
+    println!(
+        "sweep upper bound vs tight (rel_tol 1e-7) solve at 10 frequencies: worst relative excess {worst:.2e}"
+    );
+    let out = serde_json::json!({
+        "blocks": [["real", 2, 2], ["real", 2, 2], ["complex", 1, 1], ["full", 2, 3]],
+        "points": rows,
+    });
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("target");
+    std::fs::create_dir_all(&dir).expect("target dir");
+    let path = dir.join("mu_baseline_input.json");
+    std::fs::write(&path, serde_json::to_string_pretty(&out).expect("json")).expect("write");
+    println!("wrote {}", path.display());
+}

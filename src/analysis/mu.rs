@@ -1,0 +1,533 @@
+//! Mixed real/complex structured singular value: the D-G upper bound at one frequency.
+//!
+//! For `M` (`n_z x n_w`) and a [`BlockStructure`], `mu(M) <= beta` whenever there are
+//! `D = D* > 0` commuting with the structure (a full Hermitian block on each repeated scalar,
+//! `d_j I` on each full complex block) and `G = G*` nonzero only on the real blocks (a
+//! Hermitian block on each repeated real scalar) such that
+//!
+//! ```text
+//! A(D, G) - beta^2 D <= 0,     A(D, G) = M* D M + j (G M - M* G)                        (1)
+//! ```
+//!
+//! (Fan, Tits & Doyle, "Robustness in the presence of mixed parametric uncertainty and
+//! unmodeled dynamics", IEEE TAC 36(1), 1991; Young, Newlin & Doyle, "Computing bounds for the
+//! mixed mu problem", Int. J. Robust Nonlinear Control 5, 1995). `M` is first zero-padded to a
+//! square matrix, which changes neither mu nor the bound (see [`super::structure`]).
+//!
+//! The best bound is `beta_opt^2 = min_{D, G} lambda_max(A(D, G), D)`, a generalized
+//! eigenvalue problem (GEVP, quasi-convex, not an SDP). We solve it by a Dinkelbach-type
+//! iteration where every step is an always-feasible SDP (Clarabel, through [`crate::sdp`]):
+//!
+//! 1. Start from a verified point `(D_0, G_0, lambda_0)`: the better of the previous
+//!    frequency's scalings (warm start) and the complex-only Osborne balance (`G = 0`,
+//!    `D = diag(d_j^2 I)` minimizing `||D^(1/2) M D^(-1/2)||_F`, whose
+//!    `sigma_max(D^(1/2) M D^(-1/2))^2` is a valid `lambda`).
+//! 2. Given `(D_k, G_k, lambda_k)` with `S = D_k^(1/2)` (block structured), rescale
+//!    `M_hat = S M S^-1 / sqrt(lambda_k)` (congruence with `S^-1` maps (1) into the same form
+//!    with `D~ = S^-1 D S^-1`, `G~ = S^-1 G S^-1 / sqrt(lambda_k)`) and solve
+//!
+//!    ```text
+//!    minimize t  s.t.  M_hat* D~ M_hat + j (G~ M_hat - M_hat* G~) - D~ <= t I,
+//!                      delta I <= D~_j <= I (each block),   -g I <= G~_j <= g I,
+//!    ```
+//!
+//!    written as a real SDP through `emb(X) = [Re X, -Im X; Im X, Re X]`. `D~ = I`,
+//!    `G~ = G_k` is feasible with `t = 0`, so the problem is always feasible and bounded (no
+//!    slow infeasibility detection); `t < 0` together with `D~ <= I` gives
+//!    `A <= (1 + t) D~` in the scaled problem, i.e. a strictly better `lambda`.
+//! 3. Map back (`D = S D~ S`, `G = sqrt(lambda_k) S G~ S`) and set `lambda_(k+1)` to the
+//!    generalized eigenvalue `lambda_max(A(D, G), D)` computed in f64. Stop when the relative
+//!    decrease is below the tolerance.
+//!
+//! Every returned `beta` is verified a posteriori: `D > 0` and
+//! `lambda_max(A(D, G) - beta^2 D) <= 0` by eigenvalues of the real embedding, enlarging
+//! `beta` slightly if rounding requires it. Solver failures at a step keep the last verified
+//! point and are reported in [`MuUpper::notes`], never hidden.
+
+use nalgebra::DMatrix;
+
+use super::cplx::{c, embed, gen_eig_max, herm_max_eig, herm_min_eig, herm_sqrt, sigma_max};
+use super::structure::{Block, BlockStructure};
+use crate::error::{Error, Result};
+use crate::lti::CMatrix;
+use crate::sdp::{AffineMat, Lmi, Sdp, SdpSettings, SdpStatus, Sense};
+
+/// Options of the upper bound.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MuUpperOptions {
+    /// Stop when an iteration lowers `beta` by less than this relative amount.
+    pub rel_tol: f64,
+    /// Maximum number of SDP steps per frequency.
+    pub max_iter: usize,
+    /// Lower limit `delta` of the scaled `D~` in one step (`delta I <= D~ <= I`).
+    pub d_floor: f64,
+    /// Bound `g` on the scaled `G~` in one step.
+    pub g_bound: f64,
+    /// Clarabel settings for each step.
+    pub sdp: SdpSettings,
+}
+
+impl Default for MuUpperOptions {
+    fn default() -> Self {
+        MuUpperOptions {
+            rel_tol: 1e-4,
+            max_iter: 30,
+            d_floor: 1e-3,
+            g_bound: 1e2,
+            sdp: SdpSettings {
+                max_iter: 100,
+                tol_gap_abs: 1e-7,
+                tol_gap_rel: 1e-7,
+                tol_feas: 1e-7,
+                verbose: false,
+                chordal: false,
+            },
+        }
+    }
+}
+
+/// A verified mu upper bound with its scalings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MuUpper {
+    /// The bound: `mu(M) <= beta`, verified in f64.
+    pub beta: f64,
+    /// `D` in the zero-padded coordinates (`n x n`, block structured, Hermitian > 0).
+    pub d: CMatrix,
+    /// `G` in the zero-padded coordinates (Hermitian, nonzero on real blocks only).
+    pub g: CMatrix,
+    /// `lambda_max(A(D, G) - beta^2 D)` (<= 0: the certificate).
+    pub lmi_max_eig: f64,
+    /// `lambda_min(D)` (> 0).
+    pub d_min_eig: f64,
+    /// The complex-only Osborne bound used as a bracket (`G = 0`, diagonal `D`).
+    pub osborne_beta: f64,
+    /// SDP steps taken.
+    pub sdp_solves: usize,
+    /// Whether the iteration met `rel_tol` (false: stopped at `max_iter` or by a solver
+    /// failure; the bound is still verified, only possibly not optimal).
+    pub converged: bool,
+    /// Non-`Solved` solver statuses and failures met on the way.
+    pub notes: Vec<String>,
+}
+
+/// One real scalar parameter of `D` or `G`: its Hermitian basis matrix in padded
+/// coordinates, restricted to its block.
+#[derive(Debug, Clone)]
+struct Param {
+    block: usize,
+    is_g: bool,
+    /// Basis matrix of the block (`m_j x m_j`).
+    local: CMatrix,
+}
+
+/// Real parametrization of the block-structured Hermitian `D` and `G`.
+fn params(s: &BlockStructure) -> Vec<Param> {
+    let mut out = Vec::new();
+    for (j, b) in s.blocks().iter().enumerate() {
+        let m = b.padded();
+        let herm = |is_g: bool, out: &mut Vec<Param>| {
+            for l in 0..m {
+                for i in 0..=l {
+                    let mut e = CMatrix::zeros(m, m);
+                    e[(i, l)] = c(1.0, 0.0);
+                    e[(l, i)] = c(1.0, 0.0);
+                    out.push(Param {
+                        block: j,
+                        is_g,
+                        local: e,
+                    });
+                    if i < l {
+                        let mut e = CMatrix::zeros(m, m);
+                        e[(i, l)] = c(0.0, 1.0);
+                        e[(l, i)] = c(0.0, -1.0);
+                        out.push(Param {
+                            block: j,
+                            is_g,
+                            local: e,
+                        });
+                    }
+                }
+            }
+        };
+        match b {
+            Block::RepeatedReal { .. } => {
+                herm(false, &mut out);
+                herm(true, &mut out);
+            }
+            Block::RepeatedComplex { .. } => herm(false, &mut out),
+            Block::FullComplex { .. } => out.push(Param {
+                block: j,
+                is_g: false,
+                local: CMatrix::identity(m, m),
+            }),
+        }
+    }
+    out
+}
+
+/// Place a block-local matrix into padded coordinates.
+fn place(s: &BlockStructure, j: usize, local: &CMatrix) -> CMatrix {
+    let n = s.padded_size();
+    let o = s.padded_offset(j);
+    let mut out = CMatrix::zeros(n, n);
+    out.view_mut((o, o), local.shape()).copy_from(local);
+    out
+}
+
+/// `A(D, G) = M* D M + j (G M - M* G)`.
+fn a_of(m: &CMatrix, d: &CMatrix, g: &CMatrix) -> CMatrix {
+    let ma = m.adjoint();
+    let gm = g * m;
+    &ma * d * m + (&gm - gm.adjoint()) * c(0.0, 1.0)
+}
+
+/// Evaluate the certificate of (1): `(lambda_max(A(D, G) - beta^2 D), lambda_min(D))` for a
+/// padded `M`. `beta` is certified when the first is `<= 0` and the second `> 0`.
+fn certificate(mp: &CMatrix, beta: f64, d: &CMatrix, g: &CMatrix) -> (f64, f64) {
+    let h = a_of(mp, d, g) - d * c(beta * beta, 0.0);
+    (herm_max_eig(&h), herm_min_eig(d))
+}
+
+/// Check a claimed upper bound: returns `lambda_max(M* D M + j (G M - M* G) - beta^2 D)` for
+/// the zero-padded `M` (`<= 0` and `D > 0` certify `mu(M) <= beta`). `d`, `g` are in padded
+/// coordinates as returned in [`MuUpper`]; errors if they are not structured as required.
+pub fn verify_upper(
+    s: &BlockStructure,
+    m: &CMatrix,
+    beta: f64,
+    d: &CMatrix,
+    g: &CMatrix,
+) -> Result<f64> {
+    s.check_matrix("M", m)?;
+    let n = s.padded_size();
+    for (name, x) in [("D", d), ("G", g)] {
+        if x.shape() != (n, n) {
+            return Err(Error::dimension(
+                name,
+                format!("{n}x{n} (padded)"),
+                format!("{}x{}", x.nrows(), x.ncols()),
+            ));
+        }
+        if (x - x.adjoint()).norm() > 1e-12 * (1.0 + x.norm()) {
+            return Err(Error::invalid(name, "not Hermitian"));
+        }
+    }
+    // structure: zero off the blocks, d I on full blocks, G zero on complex blocks
+    let scale = 1e-12 * (1.0 + d.norm() + g.norm());
+    for (j, b) in s.blocks().iter().enumerate() {
+        let o = s.padded_offset(j);
+        let mj = b.padded();
+        for r in 0..n {
+            for k in o..o + mj {
+                let inside = r >= o && r < o + mj;
+                if !inside && (d[(r, k)].norm() > scale || g[(r, k)].norm() > scale) {
+                    return Err(Error::invalid(
+                        format!("D/G column {k} (block {j})"),
+                        "entry off the block diagonal",
+                    ));
+                }
+            }
+        }
+        let db = d.view((o, o), (mj, mj)).into_owned();
+        let gb = g.view((o, o), (mj, mj)).into_owned();
+        if !b.is_real() && gb.norm() > scale {
+            return Err(Error::invalid(
+                format!("G block {j}"),
+                "G must vanish on complex blocks",
+            ));
+        }
+        if !b.is_scalar() {
+            let d0 = db[(0, 0)];
+            if (db - CMatrix::identity(mj, mj) * d0).norm() > scale {
+                return Err(Error::invalid(
+                    format!("D block {j}"),
+                    "must be d I on a full block",
+                ));
+            }
+        }
+    }
+    let mp = s.pad(m);
+    let (emax, dmin) = certificate(&mp, beta, d, g);
+    if dmin <= 0.0 {
+        return Err(Error::invalid("D", "not positive definite"));
+    }
+    Ok(emax)
+}
+
+/// A verified point: the least `beta` that passes the certificate for `(D, G)`.
+fn verified_beta(mp: &CMatrix, d: &CMatrix, g: &CMatrix) -> Option<(f64, f64, f64)> {
+    let lam = gen_eig_max(&a_of(mp, d, g), d)?;
+    let dmin = herm_min_eig(d);
+    if dmin <= 0.0 || !lam.is_finite() {
+        return None;
+    }
+    let scale = herm_max_eig(&(mp.adjoint() * d * mp)).abs().max(dmin) + f64::MIN_POSITIVE;
+    let mut b2 = lam.max(0.0) * (1.0 + 1e-12) + 1e-15 * scale / dmin;
+    for _ in 0..20 {
+        let beta = b2.sqrt();
+        let (e, dm) = certificate(mp, beta, d, g);
+        if e <= 0.0 && dm > 0.0 {
+            return Some((beta, e, dm));
+        }
+        b2 += 2.0 * e.max(1e-15 * scale) / dmin;
+    }
+    None
+}
+
+/// Osborne balancing of block norms: `d_j` (one per block) minimizing
+/// `sum_ij (d_i / d_j)^2 ||M_ij||_F^2`; returns `D = diag(d_j^2 I)` in padded coordinates.
+fn osborne(s: &BlockStructure, mp: &CMatrix) -> CMatrix {
+    let nb = s.blocks().len();
+    let mut nrm = vec![vec![0.0f64; nb]; nb];
+    for (i, bi) in s.blocks().iter().enumerate() {
+        for (j, bj) in s.blocks().iter().enumerate() {
+            let v = mp
+                .view(
+                    (s.padded_offset(i), s.padded_offset(j)),
+                    (bi.padded(), bj.padded()),
+                )
+                .norm();
+            nrm[i][j] = v * v;
+        }
+    }
+    let mut d = vec![1.0f64; nb];
+    for _ in 0..30 {
+        let mut change: f64 = 0.0;
+        for j in 0..nb {
+            // terms with d_j: (d_j/d_i)^2 |M_ji|^2 + (d_i/d_j)^2 |M_ij|^2, i != j
+            let (mut a, mut b) = (0.0, 0.0);
+            for i in 0..nb {
+                if i != j {
+                    a += nrm[j][i] / (d[i] * d[i]);
+                    b += d[i] * d[i] * nrm[i][j];
+                }
+            }
+            if a > 0.0 && b > 0.0 {
+                let x = (b / a).sqrt().sqrt().clamp(1e-6, 1e6);
+                change = change.max((x / d[j]).ln().abs());
+                d[j] = x;
+            }
+        }
+        if change < 1e-3 {
+            break;
+        }
+    }
+    let n = s.padded_size();
+    let mut out = CMatrix::zeros(n, n);
+    for (j, b) in s.blocks().iter().enumerate() {
+        for r in 0..b.padded() {
+            let k = s.padded_offset(j) + r;
+            out[(k, k)] = c(d[j] * d[j], 0.0);
+        }
+    }
+    out
+}
+
+/// Hermitian square root of a block-diagonal `D` and its inverse, computed per block.
+fn block_sqrt(s: &BlockStructure, d: &CMatrix) -> Option<(CMatrix, CMatrix)> {
+    let n = s.padded_size();
+    let mut sq = CMatrix::zeros(n, n);
+    let mut si = CMatrix::zeros(n, n);
+    for (j, b) in s.blocks().iter().enumerate() {
+        let o = s.padded_offset(j);
+        let m = b.padded();
+        let (a, ai) = herm_sqrt(&d.view((o, o), (m, m)).into_owned())?;
+        sq.view_mut((o, o), (m, m)).copy_from(&a);
+        si.view_mut((o, o), (m, m)).copy_from(&ai);
+    }
+    Some((sq, si))
+}
+
+/// One SDP step in the rescaled problem (module docs, step 2). Returns `(D~, G~, t, status)`.
+fn sdp_step(
+    s: &BlockStructure,
+    prm: &[Param],
+    mh: &CMatrix,
+    opts: &MuUpperOptions,
+) -> Result<(CMatrix, CMatrix, f64, SdpStatus)> {
+    let n = s.padded_size();
+    let n2 = 2 * n;
+    let mut sdp = Sdp::new();
+    let t = sdp.scalar();
+    sdp.minimize_scalar(&t, 1.0);
+    let xs: Vec<_> = prm.iter().map(|_| sdp.scalar()).collect();
+    let mha = mh.adjoint();
+    let mut lmi = Lmi::new(n2);
+    for (p, x) in prm.iter().zip(&xs) {
+        let e = place(s, p.block, &p.local);
+        let cm = if p.is_g {
+            let em = &e * mh;
+            (&em - em.adjoint()) * c(0.0, 1.0)
+        } else {
+            &mha * &e * mh - &e
+        };
+        let ce = embed(&cm);
+        lmi.add(0, 0, &AffineMat::scaled_identity(x, n2, 1.0).lmul(&ce))?;
+    }
+    lmi.add(0, 0, &AffineMat::scaled_identity(&t, n2, -1.0))?;
+    sdp.constrain("mu D-G LMI", lmi, Sense::Nsd, 0.0);
+    for (j, b) in s.blocks().iter().enumerate() {
+        for is_g in [false, true] {
+            let mine: Vec<usize> = (0..prm.len())
+                .filter(|&v| prm[v].block == j && prm[v].is_g == is_g)
+                .collect();
+            if mine.is_empty() {
+                continue;
+            }
+            // A real-valued block (full d I, or a 1 x 1 scalar) needs no embedding.
+            let real_valued = !b.is_scalar() || b.padded() == 1;
+            let local = |v: usize| -> DMatrix<f64> {
+                if !b.is_scalar() {
+                    DMatrix::from_element(1, 1, 1.0)
+                } else if real_valued {
+                    DMatrix::from_element(1, 1, prm[v].local[(0, 0)].re)
+                } else {
+                    embed(&prm[v].local)
+                }
+            };
+            let sz = if real_valued { 1 } else { 2 * b.padded() };
+            let id = DMatrix::<f64>::identity(sz, sz);
+            let (lo, hi) = if is_g {
+                (-opts.g_bound, opts.g_bound)
+            } else {
+                (opts.d_floor, 1.0)
+            };
+            // X - lo I >= 0
+            let mut l1 = Lmi::new(sz);
+            l1.add(0, 0, &AffineMat::constant(&(&id * -lo)))?;
+            // hi I - X >= 0
+            let mut l2 = Lmi::new(sz);
+            l2.add(0, 0, &AffineMat::constant(&(&id * hi)))?;
+            for &v in &mine {
+                let lv = local(v);
+                l1.add(0, 0, &AffineMat::scaled_identity(&xs[v], sz, 1.0).lmul(&lv))?;
+                l2.add(0, 0, &AffineMat::scaled_identity(&xs[v], sz, -1.0).lmul(&lv))?;
+            }
+            let what = if is_g { "G" } else { "D" };
+            sdp.constrain(&format!("{what} block {j} lower"), l1, Sense::Psd, 0.0);
+            sdp.constrain(&format!("{what} block {j} upper"), l2, Sense::Psd, 0.0);
+        }
+    }
+    let sol = sdp.solve("mu upper bound step", &opts.sdp)?;
+    if std::env::var_os("HYPERLPV_MU_DEBUG").is_some() {
+        eprintln!("  clarabel: {} iters, solve {:.2} ms, setup {:.2} ms, vars {} rows {}", sol.iterations, sol.solve_time_s * 1e3, sol.setup_time_s * 1e3, sol.n_vars, sol.n_rows);
+    }
+    let mut dt = CMatrix::zeros(n, n);
+    let mut gt = CMatrix::zeros(n, n);
+    for (p, x) in prm.iter().zip(&xs) {
+        let e = place(s, p.block, &p.local) * c(sol.scalar(x), 0.0);
+        if p.is_g {
+            gt += e;
+        } else {
+            dt += e;
+        }
+    }
+    Ok((dt, gt, sol.scalar(&t), sol.status))
+}
+
+/// Mixed mu upper bound of `M` (`n_z x n_w`) for the structure `s` (module docs).
+pub fn mu_upper(s: &BlockStructure, m: &CMatrix, opts: &MuUpperOptions) -> Result<MuUpper> {
+    mu_upper_warm(s, m, None, opts)
+}
+
+/// [`mu_upper`] warm-started from a previous result (e.g. the neighbouring frequency): its
+/// scalings `(D, G)` give a verified starting bound at this `M`.
+pub fn mu_upper_warm(
+    s: &BlockStructure,
+    m: &CMatrix,
+    warm: Option<&MuUpper>,
+    opts: &MuUpperOptions,
+) -> Result<MuUpper> {
+    s.check_matrix("M", m)?;
+    if !(opts.rel_tol > 0.0 && opts.d_floor > 0.0 && opts.d_floor < 1.0 && opts.g_bound > 0.0)
+    {
+        return Err(Error::invalid(
+            "MuUpperOptions",
+            "need rel_tol > 0, 0 < d_floor < 1, g_bound > 0",
+        ));
+    }
+    let n = s.padded_size();
+    let mp = s.pad(m);
+    let zero = CMatrix::zeros(n, n);
+    let mnorm = sigma_max(&mp);
+    let d_os = osborne(s, &mp);
+    let (os_beta, os_e, os_dm) = verified_beta(&mp, &d_os, &zero).ok_or_else(|| {
+        Error::numerical("mu upper bound", "Osborne scaling could not be verified")
+    })?;
+    let mut best = (os_beta, d_os, zero.clone(), os_e, os_dm);
+    if let Some(w) = warm {
+        if w.d.shape() == (n, n) && w.g.shape() == (n, n) {
+            if let Some((b, e, dm)) = verified_beta(&mp, &w.d, &w.g) {
+                if b < best.0 {
+                    best = (b, w.d.clone(), w.g.clone(), e, dm);
+                }
+            }
+        }
+    }
+    let prm = params(s);
+    let mut notes = Vec::new();
+    let mut solves = 0;
+    let mut converged = false;
+    if mnorm == 0.0 || best.0 <= 1e-14 * mnorm {
+        converged = true;
+    }
+    while !converged && solves < opts.max_iter {
+        let (beta, d) = (best.0, best.1.clone());
+        let lam = beta * beta;
+        // Block-structured square root of D, block by block so the structure is exact.
+        let Some((sq, sqi)) = block_sqrt(s, &d) else {
+            notes.push("D lost positive definiteness".into());
+            break;
+        };
+        let mh = &sq * &mp * &sqi * c(1.0 / beta, 0.0);
+        solves += 1;
+        let t_step = std::time::Instant::now();
+        let (dt, gt, t, status) = match sdp_step(s, &prm, &mh, opts) {
+            Ok(v) => v,
+            Err(e) => {
+                notes.push(format!("step {solves}: {e}"));
+                break;
+            }
+        };
+        if std::env::var_os("HYPERLPV_MU_DEBUG").is_some() {
+            eprintln!("mu step {solves}: beta {beta:.6} t {t:.3e} status {status} ({:.1} ms)", t_step.elapsed().as_secs_f64() * 1e3);
+        }
+        if status != SdpStatus::Solved {
+            notes.push(format!("step {solves}: solver status {status}"));
+        }
+        let dn = &sq * &dt * &sq;
+        let dn = (&dn + dn.adjoint()) * c(0.5, 0.0);
+        let gn = &sq * &gt * &sq * c(beta, 0.0);
+        let gn = (&gn + gn.adjoint()) * c(0.5, 0.0);
+        match verified_beta(&mp, &dn, &gn) {
+            Some((b, e, dm)) if b < beta => {
+                let rel = (lam - b * b) / lam;
+                best = (b, dn, gn, e, dm);
+                if rel < 2.0 * opts.rel_tol || t > -2.0 * opts.rel_tol {
+                    converged = true;
+                }
+            }
+            Some(_) => {
+                converged = true;
+            }
+            None => {
+                notes.push(format!("step {solves}: returned scalings failed verification"));
+                break;
+            }
+        }
+        if best.0 <= 1e-14 * mnorm {
+            converged = true;
+        }
+    }
+    Ok(MuUpper {
+        beta: best.0,
+        d: best.1,
+        g: best.2,
+        lmi_max_eig: best.3,
+        d_min_eig: best.4,
+        osborne_beta: os_beta,
+        sdp_solves: solves,
+        converged,
+        notes,
+    })
+}
