@@ -1,1 +1,607 @@
-//! (placeholder: being written)
+//! The generalized plant: the polytopic data type used by synthesis, and the SPEC 2.6
+//! interconnection of the hypersonic model (reconstruction of the seed's Fig. 5).
+//!
+//! # Channels
+//!
+//! ```text
+//! w = [w_d1 (2), w_d2 (2), w_c, d, n1, n2]     z = [z_d1 (2), z_d2 (2), z_c, e_p, e_k]
+//! u (1, controller output, rad)                 y = [y1 = alpha_meas, y2 = alpha_des] (rad)
+//! ```
+//!
+//! # Equations (v = d + u is the inner-loop elevon command)
+//!
+//! ```text
+//! x_r'  = A_r x_r + B_r v                          rigid body (synthesis model, augmented)
+//! x_e'  = A_e(T) x_e + B_e v + w_d1 + w_d2         elastic mode
+//! alpha = C_r x_r + C_e x_e
+//! x_rd' = A_r x_rd + B_r d,  x_ed' = A_ed x_ed + B_e d,  alpha_des = C_r x_rd + C_e x_ed
+//! z_d1  = l_r r(T) x_e            z_d2 = l_i i(T) J x_e,   J = [0 -1; 1 0]
+//! z_c   = W_c alpha               y1 = alpha + w_c + W_n n1,   y2 = alpha_des + W_n n2
+//! e_p   = W_p (alpha - alpha_des) e_k = W_k u
+//! ```
+//!
+//! with `l_r = 0.20`, `l_i = 0.05` by default (SPEC 2.4). The uncertainty closes as
+//! `w_d1 = delta1 z_d1`, `w_d2 = delta2 z_d2`, `w_c = Delta_c z_c`. The state is
+//! `x = [x_r, x_e, x_rd, x_ed, x_p, x_k]` (`x_p`, `x_k` the states of the balanced
+//! realizations of `W_p`, `W_k`), then scaled by one diagonal similarity `x = S x_s` common to
+//! all vertices ([`crate::lti::state_scaling`] at the box centre). Only states are scaled, so
+//! `u` and `y` (and hence the controller's inputs and output) stay in physical units (rad).
+//!
+//! Only `A` (through `A_e(T)`) and `C1` (through `r(T)`, `i(T)` in `z_d1`, `z_d2`) depend on
+//! `T`; `B2, C2, D12, D21` are constant and `D22 = 0`, as the polytopic method requires.
+
+use nalgebra::{DMatrix, DVector};
+
+use crate::error::{check_finite, Error, Result};
+use crate::lti::{state_scaling, StateSpace};
+use crate::model::{HypersonicModel, RigidModel};
+
+/// The nine matrices of a generalized plant at one parameter value.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlantMatrices {
+    pub a: DMatrix<f64>,
+    pub b1: DMatrix<f64>,
+    pub b2: DMatrix<f64>,
+    pub c1: DMatrix<f64>,
+    pub c2: DMatrix<f64>,
+    pub d11: DMatrix<f64>,
+    pub d12: DMatrix<f64>,
+    pub d21: DMatrix<f64>,
+    pub d22: DMatrix<f64>,
+}
+
+impl PlantMatrices {
+    /// Check shapes and finiteness, naming the matrix.
+    pub fn validate(&self) -> Result<()> {
+        let n = self.a.nrows();
+        let nw = self.b1.ncols();
+        let nu = self.b2.ncols();
+        let nz = self.c1.nrows();
+        let ny = self.c2.nrows();
+        let shapes = [
+            ("A", &self.a, n, n),
+            ("B1", &self.b1, n, nw),
+            ("B2", &self.b2, n, nu),
+            ("C1", &self.c1, nz, n),
+            ("C2", &self.c2, ny, n),
+            ("D11", &self.d11, nz, nw),
+            ("D12", &self.d12, nz, nu),
+            ("D21", &self.d21, ny, nw),
+            ("D22", &self.d22, ny, nu),
+        ];
+        for (name, m, r, c) in shapes {
+            if m.nrows() != r || m.ncols() != c {
+                return Err(Error::dimension(
+                    name,
+                    format!("{r}x{c}"),
+                    format!("{}x{}", m.nrows(), m.ncols()),
+                ));
+            }
+            check_finite(name, m)?;
+        }
+        Ok(())
+    }
+}
+
+/// Vertex data of a polytopic generalized plant: the parameter-dependent part.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlantVertex {
+    pub parameters: Vec<f64>,
+    pub a: DMatrix<f64>,
+    pub b1: DMatrix<f64>,
+    pub c1: DMatrix<f64>,
+    pub d11: DMatrix<f64>,
+}
+
+/// A polytopic generalized plant over a parameter box, with constant `B2, C2, D12, D21` and
+/// `D22 = 0`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GeneralizedPlant {
+    pub bounds: Vec<[f64; 2]>,
+    pub vertices: Vec<PlantVertex>,
+    pub b2: DMatrix<f64>,
+    pub c2: DMatrix<f64>,
+    pub d12: DMatrix<f64>,
+    pub d21: DMatrix<f64>,
+}
+
+/// Corner `index` of a box: bit k selects the lower (0) or upper (1) bound of parameter k.
+pub fn box_corner(bounds: &[[f64; 2]], index: usize) -> Vec<f64> {
+    bounds
+        .iter()
+        .enumerate()
+        .map(|(k, b)| if (index >> k) & 1 == 1 { b[1] } else { b[0] })
+        .collect()
+}
+
+/// Multilinear (box) interpolation weights of the 2^n corners at `theta` (clamped to the box).
+pub fn box_weights(bounds: &[[f64; 2]], theta: &[f64]) -> Vec<f64> {
+    let nv = 1usize << bounds.len();
+    (0..nv)
+        .map(|v| {
+            bounds
+                .iter()
+                .enumerate()
+                .map(|(k, b)| {
+                    let s = ((theta[k] - b[0]) / (b[1] - b[0])).clamp(0.0, 1.0);
+                    if (v >> k) & 1 == 1 {
+                        s
+                    } else {
+                        1.0 - s
+                    }
+                })
+                .product()
+        })
+        .collect()
+}
+
+fn check_box(bounds: &[[f64; 2]]) -> Result<()> {
+    if bounds.is_empty() {
+        return Err(Error::invalid("parameter box", "no parameters (empty box)"));
+    }
+    for (k, b) in bounds.iter().enumerate() {
+        if !(b[0].is_finite() && b[1].is_finite() && b[0] < b[1]) {
+            return Err(Error::invalid(
+                format!("parameter box [{k}]"),
+                format!("need finite lower < upper, got [{}, {}]", b[0], b[1]),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Largest absolute entry (0 for an empty matrix).
+pub fn max_abs(m: &DMatrix<f64>) -> f64 {
+    m.iter().fold(0.0f64, |a, v| a.max(v.abs()))
+}
+
+impl GeneralizedPlant {
+    /// Build from the full plant matrices at the box corners (`corners[i]` at
+    /// [`box_corner`]`(bounds, i)`). Refuses parameter-dependent `B2, C2, D12, D21` and a
+    /// nonzero `D22`, naming the matrix.
+    pub fn new(bounds: Vec<[f64; 2]>, corners: Vec<PlantMatrices>) -> Result<Self> {
+        check_box(&bounds)?;
+        let nv = 1usize << bounds.len();
+        if corners.len() != nv {
+            return Err(Error::dimension("plant vertices", nv, corners.len()));
+        }
+        for (i, c) in corners.iter().enumerate() {
+            c.validate().map_err(|e| match e {
+                Error::Dimension {
+                    field,
+                    expected,
+                    got,
+                } => Error::Dimension {
+                    field: format!("{field} at vertex {i}"),
+                    expected,
+                    got,
+                },
+                other => other,
+            })?;
+        }
+        let first = &corners[0];
+        let dims = |c: &PlantMatrices| {
+            (
+                c.a.nrows(),
+                c.b1.ncols(),
+                c.b2.ncols(),
+                c.c1.nrows(),
+                c.c2.nrows(),
+            )
+        };
+        for (i, c) in corners.iter().enumerate() {
+            if dims(c) != dims(first) {
+                return Err(Error::dimension(
+                    format!("plant at vertex {i}"),
+                    format!("{:?}", dims(first)),
+                    format!("{:?}", dims(c)),
+                ));
+            }
+            if max_abs(&c.d22) != 0.0 {
+                return Err(Error::invalid(
+                    "D22",
+                    format!(
+                        "must be zero for the polytopic synthesis (vertex {i}: max |D22| = {:e})",
+                        max_abs(&c.d22)
+                    ),
+                ));
+            }
+            for (name, m, m0) in [
+                ("B2", &c.b2, &first.b2),
+                ("C2", &c.c2, &first.c2),
+                ("D12", &c.d12, &first.d12),
+                ("D21", &c.d21, &first.d21),
+            ] {
+                let diff = max_abs(&(m - m0));
+                if diff > 1e-12 * (1.0 + max_abs(m0)) {
+                    return Err(Error::invalid(
+                        name,
+                        format!(
+                            "depends on the parameters (vertex {i} {:?} differs from vertex 0 by {diff:e}); \
+                             the polytopic method needs it constant",
+                            box_corner(&bounds, i)
+                        ),
+                    ));
+                }
+            }
+        }
+        let vertices = corners
+            .iter()
+            .enumerate()
+            .map(|(i, c)| PlantVertex {
+                parameters: box_corner(&bounds, i),
+                a: c.a.clone(),
+                b1: c.b1.clone(),
+                c1: c.c1.clone(),
+                d11: c.d11.clone(),
+            })
+            .collect();
+        Ok(GeneralizedPlant {
+            bounds,
+            vertices,
+            b2: first.b2.clone(),
+            c2: first.c2.clone(),
+            d12: first.d12.clone(),
+            d21: first.d21.clone(),
+        })
+    }
+    /// Build by evaluating `plant_at(theta)` at every box corner.
+    pub fn from_box<F>(bounds: Vec<[f64; 2]>, mut plant_at: F) -> Result<Self>
+    where
+        F: FnMut(&[f64]) -> Result<PlantMatrices>,
+    {
+        check_box(&bounds)?;
+        let nv = 1usize << bounds.len();
+        let corners = (0..nv)
+            .map(|i| plant_at(&box_corner(&bounds, i)))
+            .collect::<Result<Vec<_>>>()?;
+        Self::new(bounds, corners)
+    }
+    pub fn nx(&self) -> usize {
+        self.b2.nrows()
+    }
+    pub fn nu(&self) -> usize {
+        self.b2.ncols()
+    }
+    pub fn ny(&self) -> usize {
+        self.c2.nrows()
+    }
+    pub fn nw(&self) -> usize {
+        self.d21.ncols()
+    }
+    pub fn nz(&self) -> usize {
+        self.d12.nrows()
+    }
+    /// The full matrices at vertex `i`.
+    pub fn vertex_matrices(&self, i: usize) -> PlantMatrices {
+        let v = &self.vertices[i];
+        PlantMatrices {
+            a: v.a.clone(),
+            b1: v.b1.clone(),
+            b2: self.b2.clone(),
+            c1: v.c1.clone(),
+            c2: self.c2.clone(),
+            d11: v.d11.clone(),
+            d12: self.d12.clone(),
+            d21: self.d21.clone(),
+            d22: DMatrix::zeros(self.ny(), self.nu()),
+        }
+    }
+}
+
+/// Names of the exogenous inputs (SPEC 2.6).
+pub const W_NAMES: [&str; 8] = [
+    "w_d1_1", "w_d1_2", "w_d2_1", "w_d2_2", "w_c", "d", "n1", "n2",
+];
+/// Names of the regulated outputs (SPEC 2.6).
+pub const Z_NAMES: [&str; 7] = ["z_d1_1", "z_d1_2", "z_d2_1", "z_d2_2", "z_c", "e_p", "e_k"];
+/// Names of the measurements: y1 = alpha_meas, y2 = alpha_des (rad).
+pub const Y_NAMES: [&str; 2] = ["alpha_meas", "alpha_des"];
+/// Name of the control input (rad, added to the elevon command).
+pub const U_NAMES: [&str; 1] = ["u"];
+
+/// What the interconnection is built from: the vehicle model (weights, uncertainty levels,
+/// desired model) and the rigid synthesis model.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlantDesign {
+    pub model: HypersonicModel,
+    pub rigid: RigidModel,
+    /// Temperature box [lower, upper] (degF).
+    pub bounds: [f64; 2],
+}
+
+impl Default for PlantDesign {
+    fn default() -> Self {
+        PlantDesign {
+            model: HypersonicModel::default(),
+            rigid: RigidModel::ShortPeriod,
+            bounds: [
+                crate::model::elastic::T_MIN_DEG_F,
+                crate::model::elastic::T_MAX_DEG_F,
+            ],
+        }
+    }
+}
+
+/// The realized blocks that do not depend on T.
+struct Blocks {
+    rigid: StateSpace,
+    des_e: StateSpace,
+    w_p: StateSpace,
+    w_k: StateSpace,
+}
+
+fn blocks(d: &PlantDesign) -> Result<Blocks> {
+    d.model.validate()?;
+    if d.rigid == RigidModel::Full {
+        return Err(Error::invalid(
+            "rigid_synthesis_model",
+            "the full 5-state body has the altitude integrator at s = 0 (uncontrollable from \
+             the elevon through alpha, unobservable from alpha); use short_period or four_state",
+        ));
+    }
+    Ok(Blocks {
+        rigid: d.model.rigid(d.rigid)?,
+        des_e: d.model.desired.elastic()?,
+        w_p: d.model.weights.w_p.tf("w_p")?.to_balanced_ss()?,
+        w_k: d.model.weights.w_k.tf("w_k")?.to_balanced_ss()?,
+    })
+}
+
+/// State names of the (unscaled) interconnection, in order.
+pub fn state_names(d: &PlantDesign) -> Result<Vec<String>> {
+    let b = blocks(d)?;
+    let rig: Vec<&str> = d
+        .rigid
+        .states()
+        .iter()
+        .map(|&k| crate::model::rigid::STATE_NAMES[k])
+        .collect();
+    let mut v: Vec<String> = rig.iter().map(|s| s.to_string()).collect();
+    v.extend(["x_e1".to_string(), "x_e2".to_string()]);
+    v.extend(rig.iter().map(|s| format!("des_{s}")));
+    v.extend(["des_x_e1".to_string(), "des_x_e2".to_string()]);
+    v.extend((0..b.w_p.nx()).map(|k| format!("w_p_{k}")));
+    v.extend((0..b.w_k.nx()).map(|k| format!("w_k_{k}")));
+    Ok(v)
+}
+
+/// The SPEC 2.6 generalized plant at temperature `t` (degF), unscaled states.
+pub fn plant_at_unscaled(d: &PlantDesign, t: f64) -> Result<PlantMatrices> {
+    let b = blocks(d)?;
+    assemble(d, &b, t)
+}
+
+fn assemble(d: &PlantDesign, b: &Blocks, t: f64) -> Result<PlantMatrices> {
+    if !t.is_finite() {
+        return Err(Error::invalid(
+            "temperature",
+            format!("must be finite, got {t}"),
+        ));
+    }
+    let m = &d.model;
+    let nr = b.rigid.nx();
+    let (np, nk) = (b.w_p.nx(), b.w_k.nx());
+    let ir = 0; // x_r
+    let ie = nr; // x_e
+    let ird = nr + 2; // x_rd
+    let ied = 2 * nr + 2; // x_ed
+    let ip = 2 * nr + 4; // x_p
+    let ik = ip + np; // x_k
+    let n = ik + nk;
+    // inputs w
+    let (wd1, wd2, wc, wd, wn1, wn2) = (0, 2, 4, 5, 6, 7);
+    let nw = 8;
+    // outputs z
+    let (zd1, zd2, zc, zp, zk) = (0, 2, 4, 5, 6);
+    let nz = 7;
+    let be = crate::model::elastic::b_e();
+    let ce = crate::model::elastic::c_e();
+    let ae = m.mode.a(t);
+    let (r_t, i_t) = (m.mode.r(t), m.mode.i(t));
+    let (lr, li, w_c, w_n) = (
+        m.uncertainty.damping,
+        m.uncertainty.frequency,
+        m.uncertainty.mode_shape,
+        m.weights.w_n,
+    );
+    // alpha = C_alpha x, alpha_des = C_des x
+    let mut c_alpha = DMatrix::zeros(1, n);
+    c_alpha.view_mut((0, ir), (1, nr)).copy_from(&b.rigid.c);
+    c_alpha.view_mut((0, ie), (1, 2)).copy_from(&ce);
+    let mut c_des = DMatrix::zeros(1, n);
+    c_des.view_mut((0, ird), (1, nr)).copy_from(&b.rigid.c);
+    c_des.view_mut((0, ied), (1, 2)).copy_from(&ce);
+    let err = &c_alpha - &c_des; // alpha - alpha_des
+
+    let mut a = DMatrix::zeros(n, n);
+    a.view_mut((ir, ir), (nr, nr)).copy_from(&b.rigid.a);
+    a.view_mut((ie, ie), (2, 2)).copy_from(&ae);
+    a.view_mut((ird, ird), (nr, nr)).copy_from(&b.rigid.a);
+    a.view_mut((ied, ied), (2, 2)).copy_from(&b.des_e.a);
+    a.view_mut((ip, ip), (np, np)).copy_from(&b.w_p.a);
+    let feed = &b.w_p.b * &err + a.view((ip, 0), (np, n));
+    a.view_mut((ip, 0), (np, n)).copy_from(&feed);
+    a.view_mut((ik, ik), (nk, nk)).copy_from(&b.w_k.a);
+
+    let mut b1 = DMatrix::zeros(n, nw);
+    for k in 0..2 {
+        b1[(ie + k, wd1 + k)] = 1.0;
+        b1[(ie + k, wd2 + k)] = 1.0;
+    }
+    b1.view_mut((ir, wd), (nr, 1)).copy_from(&b.rigid.b);
+    b1.view_mut((ie, wd), (2, 1)).copy_from(&be);
+    b1.view_mut((ird, wd), (nr, 1)).copy_from(&b.rigid.b);
+    b1.view_mut((ied, wd), (2, 1)).copy_from(&be);
+
+    let mut b2 = DMatrix::zeros(n, 1);
+    b2.view_mut((ir, 0), (nr, 1)).copy_from(&b.rigid.b);
+    b2.view_mut((ie, 0), (2, 1)).copy_from(&be);
+    b2.view_mut((ik, 0), (nk, 1)).copy_from(&b.w_k.b);
+
+    let mut c1 = DMatrix::zeros(nz, n);
+    let jm = DMatrix::from_row_slice(2, 2, &[0.0, -1.0, 1.0, 0.0]);
+    c1.view_mut((zd1, ie), (2, 2))
+        .copy_from(&(DMatrix::identity(2, 2) * (lr * r_t)));
+    c1.view_mut((zd2, ie), (2, 2))
+        .copy_from(&(&jm * (li * i_t)));
+    c1.view_mut((zc, 0), (1, n)).copy_from(&(&c_alpha * w_c));
+    c1.view_mut((zp, 0), (1, n))
+        .copy_from(&(&err * b.w_p.d[(0, 0)]));
+    c1.view_mut((zp, ip), (1, np)).copy_from(&b.w_p.c);
+    c1.view_mut((zk, ik), (1, nk)).copy_from(&b.w_k.c);
+
+    let d11 = DMatrix::zeros(nz, nw);
+    let mut d12 = DMatrix::zeros(nz, 1);
+    d12[(zk, 0)] = b.w_k.d[(0, 0)];
+
+    let mut c2 = DMatrix::zeros(2, n);
+    c2.view_mut((0, 0), (1, n)).copy_from(&c_alpha);
+    c2.view_mut((1, 0), (1, n)).copy_from(&c_des);
+    let mut d21 = DMatrix::zeros(2, nw);
+    d21[(0, wc)] = 1.0;
+    d21[(0, wn1)] = w_n;
+    d21[(1, wn2)] = w_n;
+    let p = PlantMatrices {
+        a,
+        b1,
+        b2,
+        c1,
+        c2,
+        d11,
+        d12,
+        d21,
+        d22: DMatrix::zeros(2, 1),
+    };
+    p.validate()?;
+    Ok(p)
+}
+
+/// Apply the state similarity `x = S x_s` (`s` = diag S).
+pub fn scale_states(p: &PlantMatrices, s: &DVector<f64>) -> PlantMatrices {
+    let n = s.len();
+    let mut q = p.clone();
+    for i in 0..n {
+        for j in 0..n {
+            q.a[(i, j)] = p.a[(i, j)] * s[j] / s[i];
+        }
+        for j in 0..p.b1.ncols() {
+            q.b1[(i, j)] = p.b1[(i, j)] / s[i];
+        }
+        for j in 0..p.b2.ncols() {
+            q.b2[(i, j)] = p.b2[(i, j)] / s[i];
+        }
+        for k in 0..p.c1.nrows() {
+            q.c1[(k, i)] = p.c1[(k, i)] * s[i];
+        }
+        for k in 0..p.c2.nrows() {
+            q.c2[(k, i)] = p.c2[(k, i)] * s[i];
+        }
+    }
+    q
+}
+
+/// The generalized plant of a design, scaled, with its channel names and the scaling.
+#[derive(Debug, Clone)]
+pub struct SynthesisPlant {
+    pub design: PlantDesign,
+    /// Vertices at the corners of the temperature box, in scaled state coordinates.
+    pub plant: GeneralizedPlant,
+    /// diag of S in `x = S x_s`.
+    pub scaling: DVector<f64>,
+    pub state_names: Vec<String>,
+}
+
+impl SynthesisPlant {
+    /// Assemble the SPEC 2.6 plant at the temperature-box corners and scale its states.
+    pub fn new(design: &PlantDesign) -> Result<Self> {
+        let b = blocks(design)?;
+        let bounds = vec![design.bounds];
+        let mid = assemble(design, &b, 0.5 * (bounds[0][0] + bounds[0][1]))?;
+        let sys = StateSpace::new(
+            mid.a.clone(),
+            concat_cols(&mid.b1, &mid.b2),
+            concat_rows(&mid.c1, &mid.c2),
+            DMatrix::zeros(mid.c1.nrows() + mid.c2.nrows(), mid.b1.ncols() + 1),
+        )?;
+        let (_, scaling) = state_scaling(&sys);
+        let plant = GeneralizedPlant::from_box(bounds, |th| {
+            Ok(scale_states(&assemble(design, &b, th[0])?, &scaling))
+        })?;
+        Ok(SynthesisPlant {
+            design: design.clone(),
+            plant,
+            scaling,
+            state_names: state_names(design)?,
+        })
+    }
+    /// The plant at any temperature, in the same scaled coordinates as the vertices.
+    pub fn plant_at(&self, t: f64) -> Result<PlantMatrices> {
+        Ok(scale_states(
+            &plant_at_unscaled(&self.design, t)?,
+            &self.scaling,
+        ))
+    }
+}
+
+fn concat_cols(a: &DMatrix<f64>, b: &DMatrix<f64>) -> DMatrix<f64> {
+    let mut m = DMatrix::zeros(a.nrows(), a.ncols() + b.ncols());
+    m.view_mut((0, 0), a.shape()).copy_from(a);
+    m.view_mut((0, a.ncols()), b.shape()).copy_from(b);
+    m
+}
+
+fn concat_rows(a: &DMatrix<f64>, b: &DMatrix<f64>) -> DMatrix<f64> {
+    let mut m = DMatrix::zeros(a.nrows() + b.nrows(), a.ncols());
+    m.view_mut((0, 0), a.shape()).copy_from(a);
+    m.view_mut((a.nrows(), 0), b.shape()).copy_from(b);
+    m
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Complex;
+
+    #[test]
+    fn default_plant_dimensions_and_constant_b2_c2() {
+        let sp = SynthesisPlant::new(&PlantDesign::default()).unwrap();
+        let p = &sp.plant;
+        assert_eq!((p.nw(), p.nz(), p.nu(), p.ny()), (8, 7, 1, 2));
+        assert_eq!(p.nx(), 2 + 2 + 2 + 2 + 2 + 2);
+        assert_eq!(sp.state_names.len(), p.nx());
+        assert_eq!(p.vertices.len(), 2);
+    }
+
+    #[test]
+    fn transfer_alpha_error_matches_the_blocks() {
+        // From d to y1 (alpha) at s = j w: P_r(jw) + P_e(jw, T) (u = 0, v = d).
+        let d = PlantDesign::default();
+        let sp = SynthesisPlant::new(&d).unwrap();
+        let p = sp.plant_at(5000.0).unwrap();
+        let sys = StateSpace::new(p.a.clone(), p.b1.clone(), p.c2.clone(), p.d21.clone()).unwrap();
+        let w = 7.0;
+        let g = sys.freq_response(w).unwrap();
+        let rig = d.model.rigid(RigidModel::ShortPeriod).unwrap();
+        let el = d.model.elastic().unwrap().eval(&[5000.0]).unwrap();
+        let expect = rig.freq_response(w).unwrap()[(0, 0)] + el.freq_response(w).unwrap()[(0, 0)];
+        assert!(
+            (g[(0, 5)] - expect).norm() < 1e-9 * expect.norm(),
+            "{} vs {expect}",
+            g[(0, 5)]
+        );
+        // n1 enters y1 with W_n, w_c with 1
+        assert!((g[(0, 6)] - Complex::new(0.01, 0.0)).norm() < 1e-14);
+        assert!((g[(0, 4)] - Complex::new(1.0, 0.0)).norm() < 1e-14);
+    }
+
+    #[test]
+    fn full_rigid_model_is_refused() {
+        let d = PlantDesign {
+            rigid: RigidModel::Full,
+            ..PlantDesign::default()
+        };
+        let e = SynthesisPlant::new(&d).unwrap_err();
+        assert!(e.to_string().contains("rigid_synthesis_model"), "{e}");
+    }
+}

@@ -262,6 +262,31 @@ impl AffineMat {
                 .collect(),
         }
     }
+    /// `self` placed at rows `r0..`, columns `c0..` of a `rows x cols` zero expression.
+    pub fn embed(&self, rows: usize, cols: usize, r0: usize, c0: usize) -> Self {
+        assert!(
+            r0 + self.rows <= rows && c0 + self.cols <= cols,
+            "AffineMat::embed shape"
+        );
+        let mut constant = DMatrix::zeros(rows, cols);
+        constant
+            .view_mut((r0, c0), (self.rows, self.cols))
+            .copy_from(&self.constant);
+        AffineMat {
+            rows,
+            cols,
+            constant,
+            terms: self
+                .terms
+                .iter()
+                .map(|t| Term {
+                    r: t.r + r0,
+                    c: t.c + c0,
+                    ..*t
+                })
+                .collect(),
+        }
+    }
     /// `He(self) = self + self'` (square expressions).
     pub fn he(&self) -> Self {
         self.add(&self.transpose())

@@ -75,261 +75,12 @@ use std::time::Instant;
 
 use nalgebra::{Complex, DMatrix, DVector};
 
-use crate::error::{check_finite, Error, Result};
+use crate::error::{Error, Result};
+pub use crate::interconnect::{
+    box_corner, box_weights, max_abs, GeneralizedPlant, PlantMatrices, PlantVertex,
+};
 use crate::lti::StateSpace;
 use crate::sdp::{AffineMat, Lmi, MatVar, Sdp, SdpSettings, SdpSolution, SdpStatus, Sense};
-
-/// The nine matrices of a generalized plant at one parameter value.
-#[derive(Debug, Clone, PartialEq)]
-pub struct PlantMatrices {
-    pub a: DMatrix<f64>,
-    pub b1: DMatrix<f64>,
-    pub b2: DMatrix<f64>,
-    pub c1: DMatrix<f64>,
-    pub c2: DMatrix<f64>,
-    pub d11: DMatrix<f64>,
-    pub d12: DMatrix<f64>,
-    pub d21: DMatrix<f64>,
-    pub d22: DMatrix<f64>,
-}
-
-impl PlantMatrices {
-    /// Check shapes and finiteness, naming the matrix.
-    pub fn validate(&self) -> Result<()> {
-        let n = self.a.nrows();
-        let nw = self.b1.ncols();
-        let nu = self.b2.ncols();
-        let nz = self.c1.nrows();
-        let ny = self.c2.nrows();
-        let shapes = [
-            ("A", &self.a, n, n),
-            ("B1", &self.b1, n, nw),
-            ("B2", &self.b2, n, nu),
-            ("C1", &self.c1, nz, n),
-            ("C2", &self.c2, ny, n),
-            ("D11", &self.d11, nz, nw),
-            ("D12", &self.d12, nz, nu),
-            ("D21", &self.d21, ny, nw),
-            ("D22", &self.d22, ny, nu),
-        ];
-        for (name, m, r, c) in shapes {
-            if m.nrows() != r || m.ncols() != c {
-                return Err(Error::dimension(
-                    name,
-                    format!("{r}x{c}"),
-                    format!("{}x{}", m.nrows(), m.ncols()),
-                ));
-            }
-            check_finite(name, m)?;
-        }
-        Ok(())
-    }
-}
-
-/// Vertex data of a polytopic generalized plant: the parameter-dependent part.
-#[derive(Debug, Clone, PartialEq)]
-pub struct PlantVertex {
-    pub parameters: Vec<f64>,
-    pub a: DMatrix<f64>,
-    pub b1: DMatrix<f64>,
-    pub c1: DMatrix<f64>,
-    pub d11: DMatrix<f64>,
-}
-
-/// A polytopic generalized plant over a parameter box, with constant `B2, C2, D12, D21` and
-/// `D22 = 0`.
-#[derive(Debug, Clone, PartialEq)]
-pub struct GeneralizedPlant {
-    pub bounds: Vec<[f64; 2]>,
-    pub vertices: Vec<PlantVertex>,
-    pub b2: DMatrix<f64>,
-    pub c2: DMatrix<f64>,
-    pub d12: DMatrix<f64>,
-    pub d21: DMatrix<f64>,
-}
-
-/// Corner `index` of a box: bit k selects the lower (0) or upper (1) bound of parameter k.
-pub fn box_corner(bounds: &[[f64; 2]], index: usize) -> Vec<f64> {
-    bounds
-        .iter()
-        .enumerate()
-        .map(|(k, b)| if (index >> k) & 1 == 1 { b[1] } else { b[0] })
-        .collect()
-}
-
-/// Multilinear (box) interpolation weights of the 2^n corners at `theta` (clamped to the box).
-pub fn box_weights(bounds: &[[f64; 2]], theta: &[f64]) -> Vec<f64> {
-    let nv = 1usize << bounds.len();
-    (0..nv)
-        .map(|v| {
-            bounds
-                .iter()
-                .enumerate()
-                .map(|(k, b)| {
-                    let s = ((theta[k] - b[0]) / (b[1] - b[0])).clamp(0.0, 1.0);
-                    if (v >> k) & 1 == 1 {
-                        s
-                    } else {
-                        1.0 - s
-                    }
-                })
-                .product()
-        })
-        .collect()
-}
-
-fn check_box(bounds: &[[f64; 2]]) -> Result<()> {
-    if bounds.is_empty() {
-        return Err(Error::invalid("parameter box", "no parameters (empty box)"));
-    }
-    for (k, b) in bounds.iter().enumerate() {
-        if !(b[0].is_finite() && b[1].is_finite() && b[0] < b[1]) {
-            return Err(Error::invalid(
-                format!("parameter box [{k}]"),
-                format!("need finite lower < upper, got [{}, {}]", b[0], b[1]),
-            ));
-        }
-    }
-    Ok(())
-}
-
-fn max_abs(m: &DMatrix<f64>) -> f64 {
-    m.iter().fold(0.0f64, |a, v| a.max(v.abs()))
-}
-
-impl GeneralizedPlant {
-    /// Build from the full plant matrices at the box corners (`corners[i]` at
-    /// [`box_corner`]`(bounds, i)`). Refuses parameter-dependent `B2, C2, D12, D21` and a
-    /// nonzero `D22`, naming the matrix.
-    pub fn new(bounds: Vec<[f64; 2]>, corners: Vec<PlantMatrices>) -> Result<Self> {
-        check_box(&bounds)?;
-        let nv = 1usize << bounds.len();
-        if corners.len() != nv {
-            return Err(Error::dimension("plant vertices", nv, corners.len()));
-        }
-        for (i, c) in corners.iter().enumerate() {
-            c.validate().map_err(|e| match e {
-                Error::Dimension {
-                    field,
-                    expected,
-                    got,
-                } => Error::Dimension {
-                    field: format!("{field} at vertex {i}"),
-                    expected,
-                    got,
-                },
-                other => other,
-            })?;
-        }
-        let first = &corners[0];
-        let dims = |c: &PlantMatrices| {
-            (
-                c.a.nrows(),
-                c.b1.ncols(),
-                c.b2.ncols(),
-                c.c1.nrows(),
-                c.c2.nrows(),
-            )
-        };
-        for (i, c) in corners.iter().enumerate() {
-            if dims(c) != dims(first) {
-                return Err(Error::dimension(
-                    format!("plant at vertex {i}"),
-                    format!("{:?}", dims(first)),
-                    format!("{:?}", dims(c)),
-                ));
-            }
-            if max_abs(&c.d22) != 0.0 {
-                return Err(Error::invalid(
-                    "D22",
-                    format!(
-                        "must be zero for the polytopic synthesis (vertex {i}: max |D22| = {:e})",
-                        max_abs(&c.d22)
-                    ),
-                ));
-            }
-            for (name, m, m0) in [
-                ("B2", &c.b2, &first.b2),
-                ("C2", &c.c2, &first.c2),
-                ("D12", &c.d12, &first.d12),
-                ("D21", &c.d21, &first.d21),
-            ] {
-                let diff = max_abs(&(m - m0));
-                if diff > 1e-12 * (1.0 + max_abs(m0)) {
-                    return Err(Error::invalid(
-                        name,
-                        format!(
-                            "depends on the parameters (vertex {i} {:?} differs from vertex 0 by {diff:e}); \
-                             the polytopic method needs it constant",
-                            box_corner(&bounds, i)
-                        ),
-                    ));
-                }
-            }
-        }
-        let vertices = corners
-            .iter()
-            .enumerate()
-            .map(|(i, c)| PlantVertex {
-                parameters: box_corner(&bounds, i),
-                a: c.a.clone(),
-                b1: c.b1.clone(),
-                c1: c.c1.clone(),
-                d11: c.d11.clone(),
-            })
-            .collect();
-        Ok(GeneralizedPlant {
-            bounds,
-            vertices,
-            b2: first.b2.clone(),
-            c2: first.c2.clone(),
-            d12: first.d12.clone(),
-            d21: first.d21.clone(),
-        })
-    }
-    /// Build by evaluating `plant_at(theta)` at every box corner.
-    pub fn from_box<F>(bounds: Vec<[f64; 2]>, mut plant_at: F) -> Result<Self>
-    where
-        F: FnMut(&[f64]) -> Result<PlantMatrices>,
-    {
-        check_box(&bounds)?;
-        let nv = 1usize << bounds.len();
-        let corners = (0..nv)
-            .map(|i| plant_at(&box_corner(&bounds, i)))
-            .collect::<Result<Vec<_>>>()?;
-        Self::new(bounds, corners)
-    }
-    pub fn nx(&self) -> usize {
-        self.b2.nrows()
-    }
-    pub fn nu(&self) -> usize {
-        self.b2.ncols()
-    }
-    pub fn ny(&self) -> usize {
-        self.c2.nrows()
-    }
-    pub fn nw(&self) -> usize {
-        self.d21.ncols()
-    }
-    pub fn nz(&self) -> usize {
-        self.d12.nrows()
-    }
-    /// The full matrices at vertex `i`.
-    pub fn vertex_matrices(&self, i: usize) -> PlantMatrices {
-        let v = &self.vertices[i];
-        PlantMatrices {
-            a: v.a.clone(),
-            b1: v.b1.clone(),
-            b2: self.b2.clone(),
-            c1: v.c1.clone(),
-            c2: self.c2.clone(),
-            d11: v.d11.clone(),
-            d12: self.d12.clone(),
-            d21: self.d21.clone(),
-            d22: DMatrix::zeros(self.ny(), self.nu()),
-        }
-    }
-}
 
 /// A gain-scheduled controller: vertex controllers (inputs y, output u) interpolated
 /// multilinearly over the box.
@@ -423,6 +174,12 @@ pub struct SynthesisOptions {
     pub kappa: f64,
     /// Strictness margin of the synthesis LMIs.
     pub margin: f64,
+    /// How the SDPs are organized (default [`SynthesisMethod::Decoupled`]).
+    pub method: SynthesisMethod,
+    /// With `Decoupled` and a disk: minimize gamma in the joint change-of-variables problem
+    /// with the disk (exact gamma_opt with the pole region) instead of the projection form
+    /// (which cannot carry the disk and gives the gamma_opt without it).
+    pub joint_gamma: bool,
     pub sdp: SdpSettings,
 }
 
@@ -433,6 +190,8 @@ impl Default for SynthesisOptions {
             disk_radius: Some(1e4),
             kappa: 1e4,
             margin: 1e-8,
+            method: SynthesisMethod::Decoupled,
+            joint_gamma: false,
             sdp: SdpSettings::default(),
         }
     }
@@ -485,24 +244,38 @@ pub struct Synthesis {
     pub solves: Vec<SolveReport>,
 }
 
-/// Decision variables of the change-of-variables problem.
-struct CovVars {
-    x: MatVar,
-    y: MatVar,
-    ah: Vec<MatVar>,
-    bh: Vec<MatVar>,
-    ch: Vec<MatVar>,
-    dh: Vec<MatVar>,
+/// Per-vertex controller variables `(A^, B^, C^, D^)`.
+#[derive(Debug, Clone, Copy)]
+struct VertexVars {
+    ah: MatVar,
+    bh: MatVar,
+    ch: MatVar,
+    dh: MatVar,
 }
 
-/// Build the change-of-variables problem. `gamma`: `Err(var)` a decision variable, `Ok(value)`
-/// fixed.
+fn vertex_vars(p: &GeneralizedPlant, sdp: &mut Sdp) -> VertexVars {
+    let n = p.nx();
+    VertexVars {
+        ah: sdp.full(n, n),
+        bh: sdp.full(n, p.ny()),
+        ch: sdp.full(p.nu(), n),
+        dh: sdp.full(p.nu(), p.ny()),
+    }
+}
+
+/// Add the change-of-variables bounded-real LMI (and the disk LMI when configured) of the
+/// vertices `verts` (with their variables `kv`) to `sdp`. `xe`, `ye` are X and Y (variables
+/// or constants); `gamma`: `Err(var)` a decision variable, `Ok(value)` fixed.
+#[allow(clippy::too_many_arguments)]
 fn cov_problem(
     p: &GeneralizedPlant,
+    verts: &[usize],
+    kv: &[VertexVars],
+    xe: &AffineMat,
+    ye: &AffineMat,
     gamma: std::result::Result<f64, &MatVar>,
     opts: &SynthesisOptions,
     sdp: &mut Sdp,
-    vars: &CovVars,
 ) -> Result<()> {
     let n = p.nx();
     let (nw, nz) = (p.nw(), p.nz());
@@ -513,13 +286,12 @@ fn cov_problem(
             Err(v) => AffineMat::scaled_identity(v, k, -1.0),
         }
     };
-    let xe = vars.x.expr();
-    let ye = vars.y.expr();
-    for (i, v) in p.vertices.iter().enumerate() {
-        let ah = vars.ah[i].expr();
-        let bh = vars.bh[i].expr();
-        let ch = vars.ch[i].expr();
-        let dh = vars.dh[i].expr();
+    for (&i, vv) in verts.iter().zip(kv) {
+        let v = &p.vertices[i];
+        let ah = vv.ah.expr();
+        let bh = vv.bh.expr();
+        let ch = vv.ch.expr();
+        let dh = vv.dh.expr();
         // blocks
         let ay_b2ch = ye.lmul(&v.a).add(&ch.lmul(&p.b2)); // A Y + B2 C^
         let a_b2dc2 = dh.sandwich(&p.b2, &p.c2).add_const(&v.a); // A + B2 D^ C2
@@ -569,36 +341,11 @@ fn cov_problem(
     Ok(())
 }
 
-fn cov_vars(p: &GeneralizedPlant, sdp: &mut Sdp) -> CovVars {
-    let n = p.nx();
-    let x = sdp.symmetric(n);
-    let y = sdp.symmetric(n);
-    let nv = p.vertices.len();
-    let mut ah = Vec::new();
-    let mut bh = Vec::new();
-    let mut ch = Vec::new();
-    let mut dh = Vec::new();
-    for _ in 0..nv {
-        ah.push(sdp.full(n, n));
-        bh.push(sdp.full(n, p.ny()));
-        ch.push(sdp.full(p.nu(), n));
-        dh.push(sdp.full(p.nu(), p.ny()));
-    }
-    CovVars {
-        x,
-        y,
-        ah,
-        bh,
-        ch,
-        dh,
-    }
-}
-
 /// `[X - t I, I; I, Y - t I] >= margin` (t variable) or `[X, I; I, Y] >= margin`.
-fn coupling(n: usize, vars: &CovVars, t: Option<&MatVar>) -> Result<Lmi> {
+fn coupling(n: usize, x: &MatVar, y: &MatVar, t: Option<&MatVar>) -> Result<Lmi> {
     let mut c = Lmi::new(2 * n);
-    let mut xe = vars.x.expr();
-    let mut ye = vars.y.expr();
+    let mut xe = x.expr();
+    let mut ye = y.expr();
     if let Some(t) = t {
         xe = xe.add(&AffineMat::scaled_identity(t, n, -1.0));
         ye = ye.add(&AffineMat::scaled_identity(t, n, -1.0));
@@ -650,6 +397,168 @@ fn solve_reported(
     Ok(s)
 }
 
+/// Orthonormal basis of the null space of `m` (columns), from the eigenvectors of `m' m`.
+pub fn null_space(m: &DMatrix<f64>) -> DMatrix<f64> {
+    let k = m.ncols();
+    let g = crate::sdp::sym(&(m.transpose() * m));
+    let e = g.symmetric_eigen();
+    let top = e
+        .eigenvalues
+        .iter()
+        .copied()
+        .fold(0.0, f64::max)
+        .max(1e-300);
+    let mut idx: Vec<usize> = (0..k)
+        .filter(|&i| e.eigenvalues[i] <= 1e-12 * top)
+        .collect();
+    idx.sort_unstable();
+    let mut out = DMatrix::zeros(k, idx.len());
+    for (c, &i) in idx.iter().enumerate() {
+        let mut v = e.eigenvectors.column(i).clone_owned();
+        // deterministic sign: largest entry positive
+        let (mut best, mut bv) = (0usize, 0.0f64);
+        for (r, x) in v.iter().enumerate() {
+            if x.abs() > bv.abs() + 1e-14 {
+                best = r;
+                bv = *x;
+            }
+        }
+        if v[best] < 0.0 {
+            v = -v;
+        }
+        out.set_column(c, &v);
+    }
+    out
+}
+
+fn place(big: &mut AffineMat, r0: usize, c0: usize, m: &AffineMat) {
+    *big = big.add(&m.embed(big.rows, big.cols, r0, c0));
+}
+
+/// Projection (Gahinet-Apkarian) LMIs with `R = Y`, `S = X`, per vertex:
+///
+/// ```text
+/// N_R' [A R + R A', R C1', B1; C1 R, -g I, D11; B1', D11', -g I] N_R < 0,
+///      N_R = diag(null([B2' D12']), I_nw)
+/// N_S' [A' S + S A, S B1, C1'; B1' S, -g I, D11'; C1, D11, -g I] N_S < 0,
+///      N_S = diag(null([C2 D21]), I_nz)
+/// ```
+fn projection_problem(
+    p: &GeneralizedPlant,
+    x: &MatVar,
+    y: &MatVar,
+    gamma: std::result::Result<f64, &MatVar>,
+    margin: f64,
+    sdp: &mut Sdp,
+) -> Result<()> {
+    let n = p.nx();
+    let (nw, nz, nu, ny) = (p.nw(), p.nz(), p.nu(), p.ny());
+    let eye = |k: usize| DMatrix::<f64>::identity(k, k);
+    let gamma_i = |k: usize| -> AffineMat {
+        match gamma {
+            Ok(g) => AffineMat::constant(&(eye(k) * -g)),
+            Err(v) => AffineMat::scaled_identity(v, k, -1.0),
+        }
+    };
+    // null([B2' D12']) : (n + nz) x kr
+    let mut bd = DMatrix::zeros(nu, n + nz);
+    bd.view_mut((0, 0), (nu, n)).copy_from(&p.b2.transpose());
+    bd.view_mut((0, n), (nu, nz)).copy_from(&p.d12.transpose());
+    let wr = null_space(&bd);
+    let mut cd = DMatrix::zeros(ny, n + nw);
+    cd.view_mut((0, 0), (ny, n)).copy_from(&p.c2);
+    cd.view_mut((0, n), (ny, nw)).copy_from(&p.d21);
+    let ws = null_space(&cd);
+    let (kr, ks) = (wr.ncols(), ws.ncols());
+    let mut nr = DMatrix::zeros(n + nz + nw, kr + nw);
+    nr.view_mut((0, 0), (n + nz, kr)).copy_from(&wr);
+    nr.view_mut((n + nz, kr), (nw, nw)).copy_from(&eye(nw));
+    let mut ns = DMatrix::zeros(n + nw + nz, ks + nz);
+    ns.view_mut((0, 0), (n + nw, ks)).copy_from(&ws);
+    ns.view_mut((n + nw, ks), (nz, nz)).copy_from(&eye(nz));
+    let re = y.expr();
+    let se = x.expr();
+    for (i, v) in p.vertices.iter().enumerate() {
+        let dim = n + nz + nw;
+        let mut big = AffineMat::zeros(dim, dim);
+        place(&mut big, 0, 0, &re.lmul(&v.a).he());
+        let rc1 = re.rmul(&v.c1.transpose());
+        place(&mut big, 0, n, &rc1);
+        place(&mut big, n, 0, &rc1.transpose());
+        place(&mut big, 0, n + nz, &AffineMat::constant(&v.b1));
+        place(&mut big, n + nz, 0, &AffineMat::constant(&v.b1.transpose()));
+        place(&mut big, n, n, &gamma_i(nz));
+        place(&mut big, n, n + nz, &AffineMat::constant(&v.d11));
+        place(
+            &mut big,
+            n + nz,
+            n,
+            &AffineMat::constant(&v.d11.transpose()),
+        );
+        place(&mut big, n + nz, n + nz, &gamma_i(nw));
+        let mut f = Lmi::new(kr + nw);
+        f.add(0, 0, &big.sandwich(&nr.transpose(), &nr))?;
+        sdp.constrain(&format!("projection R vertex {i}"), f, Sense::Nsd, margin);
+
+        let dim = n + nw + nz;
+        let mut big = AffineMat::zeros(dim, dim);
+        place(&mut big, 0, 0, &se.rmul(&v.a).he());
+        let sb1 = se.rmul(&v.b1);
+        place(&mut big, 0, n, &sb1);
+        place(&mut big, n, 0, &sb1.transpose());
+        place(&mut big, 0, n + nw, &AffineMat::constant(&v.c1.transpose()));
+        place(&mut big, n + nw, 0, &AffineMat::constant(&v.c1));
+        place(&mut big, n, n, &gamma_i(nw));
+        place(
+            &mut big,
+            n,
+            n + nw,
+            &AffineMat::constant(&v.d11.transpose()),
+        );
+        place(&mut big, n + nw, n, &AffineMat::constant(&v.d11));
+        place(&mut big, n + nw, n + nw, &gamma_i(nz));
+        let mut f = Lmi::new(ks + nz);
+        f.add(0, 0, &big.sandwich(&ns.transpose(), &ns))?;
+        sdp.constrain(&format!("projection S vertex {i}"), f, Sense::Nsd, margin);
+    }
+    Ok(())
+}
+
+/// How the synthesis SDPs are organized.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SynthesisMethod {
+    /// gamma minimization and back-off in the change of variables, all vertices jointly.
+    Joint,
+    /// gamma minimization and back-off in the (small) projection form for (X, Y), then the
+    /// per-vertex controller variables with (X, Y) fixed (the vertex problems decouple),
+    /// minimizing gamma_i with the disk; the joint back-off problem is the fallback where a
+    /// vertex problem fails or exceeds the back-off gamma.
+    Decoupled,
+}
+
+fn backoff_constraints(
+    sdp: &mut Sdp,
+    n: usize,
+    x: &MatVar,
+    y: &MatVar,
+    t: &MatVar,
+    kappa: f64,
+) -> Result<()> {
+    sdp.constrain(
+        "coupling [X I; I Y] >= t I",
+        coupling(n, x, y, Some(t))?,
+        Sense::Psd,
+        0.0,
+    );
+    let kappa_i = DMatrix::identity(n, n) * kappa;
+    for (name, v) in [("X <= kappa I", x), ("Y <= kappa I", y)] {
+        let mut l = Lmi::new(n);
+        l.add(0, 0, &v.expr().add_const(&-&kappa_i))?;
+        sdp.constrain(name, l, Sense::Nsd, 0.0);
+    }
+    Ok(())
+}
+
 /// Polytopic LPV H-infinity synthesis (module docs for the LMIs). `log` receives progress
 /// lines.
 pub fn synthesize(
@@ -659,52 +568,162 @@ pub fn synthesize(
 ) -> Result<Synthesis> {
     check_options(opts)?;
     let n = p.nx();
+    let nv = p.vertices.len();
+    let all: Vec<usize> = (0..nv).collect();
     let mut solves = Vec::new();
+    let joint_gamma_min =
+        opts.method == SynthesisMethod::Joint || opts.disk_radius.is_some() && opts.joint_gamma;
     // (1) gamma minimization.
-    let mut sdp = Sdp::new();
-    let vars = cov_vars(p, &mut sdp);
-    let g = sdp.scalar();
-    sdp.minimize_scalar(&g, 1.0);
-    cov_problem(p, Err(&g), opts, &mut sdp, &vars)?;
-    sdp.constrain(
-        "coupling [X I; I Y]",
-        coupling(n, &vars, None)?,
-        Sense::Psd,
-        opts.margin,
-    );
-    let s1 = solve_reported(&sdp, "gamma minimization", opts, log)?;
-    solves.push(SolveReport::from("gamma minimization", &s1));
-    let gamma_opt = s1.scalar(&g);
+    let gamma_opt = if joint_gamma_min {
+        let mut sdp = Sdp::new();
+        let x = sdp.symmetric(n);
+        let y = sdp.symmetric(n);
+        let kv: Vec<VertexVars> = all.iter().map(|_| vertex_vars(p, &mut sdp)).collect();
+        let g = sdp.scalar();
+        sdp.minimize_scalar(&g, 1.0);
+        cov_problem(p, &all, &kv, &x.expr(), &y.expr(), Err(&g), opts, &mut sdp)?;
+        sdp.constrain(
+            "coupling [X I; I Y]",
+            coupling(n, &x, &y, None)?,
+            Sense::Psd,
+            opts.margin,
+        );
+        let s1 = solve_reported(&sdp, "gamma minimization (change of variables)", opts, log)?;
+        solves.push(SolveReport::from(
+            "gamma minimization (change of variables)",
+            &s1,
+        ));
+        s1.scalar(&g)
+    } else {
+        let mut sdp = Sdp::new();
+        let x = sdp.symmetric(n);
+        let y = sdp.symmetric(n);
+        let g = sdp.scalar();
+        sdp.minimize_scalar(&g, 1.0);
+        projection_problem(p, &x, &y, Err(&g), opts.margin, &mut sdp)?;
+        sdp.constrain(
+            "coupling [X I; I Y]",
+            coupling(n, &x, &y, None)?,
+            Sense::Psd,
+            opts.margin,
+        );
+        let s1 = solve_reported(&sdp, "gamma minimization (projection)", opts, log)?;
+        solves.push(SolveReport::from("gamma minimization (projection)", &s1));
+        s1.scalar(&g)
+    };
     if !(gamma_opt.is_finite() && gamma_opt > 0.0) {
         return Err(Error::numerical(
             "synthesize",
             format!("gamma minimization returned gamma = {gamma_opt}"),
         ));
     }
-    // (2) back-off re-solve.
     let gamma_backoff = (1.0 + opts.backoff) * gamma_opt;
-    let mut sdp = Sdp::new();
-    let vars = cov_vars(p, &mut sdp);
-    let t = sdp.scalar();
-    sdp.minimize_scalar(&t, -1.0);
-    cov_problem(p, Ok(gamma_backoff), opts, &mut sdp, &vars)?;
-    sdp.constrain(
-        "coupling [X I; I Y] >= t I",
-        coupling(n, &vars, Some(&t))?,
-        Sense::Psd,
-        0.0,
-    );
-    let kappa_i = DMatrix::identity(n, n) * opts.kappa;
-    for (name, v) in [("X <= kappa I", &vars.x), ("Y <= kappa I", &vars.y)] {
-        let mut l = Lmi::new(n);
-        l.add(0, 0, &v.expr().add_const(&-&kappa_i))?;
-        sdp.constrain(name, l, Sense::Nsd, 0.0);
+    let mut result: Option<(f64, DMatrix<f64>, DMatrix<f64>, Vec<[DMatrix<f64>; 4]>)> = None;
+    if opts.method == SynthesisMethod::Decoupled {
+        // (2a) back-off in the projection form: X, Y only.
+        let mut sdp = Sdp::new();
+        let x = sdp.symmetric(n);
+        let y = sdp.symmetric(n);
+        let t = sdp.scalar();
+        sdp.minimize_scalar(&t, -1.0);
+        projection_problem(p, &x, &y, Ok(gamma_backoff), opts.margin, &mut sdp)?;
+        backoff_constraints(&mut sdp, n, &x, &y, &t, opts.kappa)?;
+        let s2 = solve_reported(&sdp, "back-off (projection)", opts, log)?;
+        solves.push(SolveReport::from("back-off (projection)", &s2));
+        let xv = crate::sdp::sym(&s2.value(&x));
+        let yv = crate::sdp::sym(&s2.value(&y));
+        // (2b) per-vertex controller variables with X, Y fixed.
+        let mut ctrl = Vec::new();
+        let mut ok = true;
+        for i in 0..nv {
+            let mut sdp = Sdp::new();
+            let kv = [vertex_vars(p, &mut sdp)];
+            let g = sdp.scalar();
+            sdp.minimize_scalar(&g, 1.0);
+            cov_problem(
+                p,
+                &[i],
+                &kv,
+                &AffineMat::constant(&xv),
+                &AffineMat::constant(&yv),
+                Err(&g),
+                opts,
+                &mut sdp,
+            )?;
+            let name = format!("vertex {i} controller variables (X, Y fixed)");
+            match solve_reported(&sdp, &name, opts, log) {
+                Ok(s) if s.scalar(&g) <= gamma_backoff * (1.0 + 1e-6) => {
+                    solves.push(SolveReport::from(&name, &s));
+                    let k = kv[0];
+                    ctrl.push([
+                        s.value(&k.ah),
+                        s.value(&k.bh),
+                        s.value(&k.ch),
+                        s.value(&k.dh),
+                    ]);
+                }
+                Ok(s) => {
+                    solves.push(SolveReport::from(&name, &s));
+                    log(&format!(
+                        "{name}: gamma_i = {} above the back-off gamma {gamma_backoff}; falling back to the joint problem",
+                        s.scalar(&g)
+                    ));
+                    ok = false;
+                    break;
+                }
+                Err(e) => {
+                    log(&format!("{name}: {e}; falling back to the joint problem"));
+                    ok = false;
+                    break;
+                }
+            }
+        }
+        if ok {
+            result = Some((s2.scalar(&t), xv, yv, ctrl));
+        }
     }
-    let s2 = solve_reported(&sdp, "back-off", opts, log)?;
-    solves.push(SolveReport::from("back-off", &s2));
-    let t_backoff = s2.scalar(&t);
-    let x = crate::sdp::sym(&s2.value(&vars.x));
-    let y = crate::sdp::sym(&s2.value(&vars.y));
+    let (t_backoff, x, y, ctrl) = match result {
+        Some(r) => r,
+        None => {
+            // (2) joint back-off re-solve in the change of variables.
+            let mut sdp = Sdp::new();
+            let x = sdp.symmetric(n);
+            let y = sdp.symmetric(n);
+            let kv: Vec<VertexVars> = all.iter().map(|_| vertex_vars(p, &mut sdp)).collect();
+            let t = sdp.scalar();
+            sdp.minimize_scalar(&t, -1.0);
+            cov_problem(
+                p,
+                &all,
+                &kv,
+                &x.expr(),
+                &y.expr(),
+                Ok(gamma_backoff),
+                opts,
+                &mut sdp,
+            )?;
+            backoff_constraints(&mut sdp, n, &x, &y, &t, opts.kappa)?;
+            let s2 = solve_reported(&sdp, "back-off (change of variables)", opts, log)?;
+            solves.push(SolveReport::from("back-off (change of variables)", &s2));
+            let ctrl = kv
+                .iter()
+                .map(|k| {
+                    [
+                        s2.value(&k.ah),
+                        s2.value(&k.bh),
+                        s2.value(&k.ch),
+                        s2.value(&k.dh),
+                    ]
+                })
+                .collect();
+            (
+                s2.scalar(&t),
+                crate::sdp::sym(&s2.value(&x)),
+                crate::sdp::sym(&s2.value(&y)),
+                ctrl,
+            )
+        }
+    };
     // (3) reconstruction.
     let (m, nmat, cond_m, cond_n) = factor_coupling(&x, &y)?;
     let mt_inv = m
@@ -716,17 +735,13 @@ pub fn synthesize(
         .try_inverse()
         .ok_or_else(|| Error::numerical("reconstruction", "N is singular"))?;
     let mut ks = Vec::new();
-    for (i, v) in p.vertices.iter().enumerate() {
-        let ah = s2.value(&vars.ah[i]);
-        let bh = s2.value(&vars.bh[i]);
-        let ch = s2.value(&vars.ch[i]);
-        let dk = s2.value(&vars.dh[i]);
-        let ck = (&ch - &dk * &p.c2 * &y) * &mt_inv;
-        let bk = &n_inv * (&bh - &x * &p.b2 * &dk);
+    for (v, [ah, bh, ch, dk]) in p.vertices.iter().zip(&ctrl) {
+        let ck = (ch - dk * &p.c2 * &y) * &mt_inv;
+        let bk = &n_inv * (bh - &x * &p.b2 * dk);
         let ak = &n_inv
-            * (&ah - &x * (&v.a - &p.b2 * &dk * &p.c2) * &y - &bh * &p.c2 * &y - &x * &p.b2 * &ch)
+            * (ah - &x * (&v.a - &p.b2 * dk * &p.c2) * &y - bh * &p.c2 * &y - &x * &p.b2 * ch)
             * &mt_inv;
-        ks.push(StateSpace::new(ak, bk, ck, dk)?);
+        ks.push(StateSpace::new(ak, bk, ck, dk.clone())?);
     }
     Ok(Synthesis {
         gamma_opt,
@@ -1046,7 +1061,8 @@ where
             let cl = closed_loop(&p, &controller.at(th)?)?;
             let sa = cl.spectral_abscissa();
             let (h, w) = if sa < 0.0 {
-                hinf_norm(&cl, 1e-6)?
+                let r = crate::lti::hinf::hinf_norm(&cl, 1e-6)?;
+                (r.value, r.peak_frequency_rad_s)
             } else {
                 (f64::INFINITY, f64::NAN)
             };

@@ -4,7 +4,7 @@
 use hyperlpv::lti::StateSpace;
 use hyperlpv::synthesis::{
     certify, closed_loop, hinf_norm, synthesize, synthesize_and_certify, CertifyOptions,
-    GeneralizedPlant, PlantMatrices, SynthesisOptions,
+    GeneralizedPlant, PlantMatrices, SynthesisMethod, SynthesisOptions,
 };
 use nalgebra::{Complex, DMatrix};
 use rand::{Rng, SeedableRng};
@@ -203,4 +203,47 @@ fn two_vertex_design_with_disk_is_certified_and_inside_the_disk() {
     // gamma minimization alone is also available.
     let s = synthesize(&gp, &opts, &mut |_| {}).unwrap();
     assert!((s.gamma_opt - g).abs() < 1e-9 * g);
+}
+
+#[test]
+fn projection_and_change_of_variables_agree_without_disk() {
+    single_thread();
+    let plant_at = |th: f64| PlantMatrices {
+        a: m(2, 2, &[-0.2, 2.0 + th, -(2.0 + th), -0.2]),
+        b1: m(2, 2, &[0.0, 0.0, 1.0, 0.0]),
+        b2: m(2, 1, &[0.0, 1.0]),
+        c1: m(2, 2, &[1.0 + 0.5 * th, 0.0, 0.0, 0.0]),
+        c2: m(1, 2, &[1.0, 0.0]),
+        d11: DMatrix::zeros(2, 2),
+        d12: m(2, 1, &[0.0, 0.5]),
+        d21: m(1, 2, &[0.0, 0.2]),
+        d22: DMatrix::zeros(1, 1),
+    };
+    let gp = GeneralizedPlant::new(vec![[0.0, 1.0]], vec![plant_at(0.0), plant_at(1.0)]).unwrap();
+    let base = SynthesisOptions {
+        disk_radius: None,
+        ..SynthesisOptions::default()
+    };
+    let joint = synthesize_and_certify(
+        &gp,
+        &SynthesisOptions {
+            method: SynthesisMethod::Joint,
+            ..base.clone()
+        },
+        &mut |_| {},
+    )
+    .unwrap();
+    let dec = synthesize_and_certify(&gp, &base, &mut |_| {}).unwrap();
+    let (gj, gd) = (joint.synthesis.gamma_opt, dec.synthesis.gamma_opt);
+    assert!(
+        (gj - gd).abs() <= 1e-3 * gj,
+        "joint {gj} vs projection {gd}"
+    );
+    for d in [&joint, &dec] {
+        let gc = d.certificate.gamma;
+        assert!(
+            gc <= (1.0 + base.backoff) * gj * (1.0 + 1e-3),
+            "{gc} vs {gj}"
+        );
+    }
 }

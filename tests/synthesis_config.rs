@@ -1,0 +1,68 @@
+//! `hyperlpv synth` design-file refusals (no solver runs).
+#![cfg(feature = "sdp")]
+
+use hyperlpv::cli::synth::DesignConfig;
+
+fn refused(text: &str, key: &str) {
+    let e = DesignConfig::from_toml(text)
+        .and_then(|c| c.setup().map(|_| ()))
+        .expect_err(text);
+    assert!(e.to_string().contains(key), "expected {key} in: {e}");
+}
+
+#[test]
+fn default_config_is_the_spec_design() {
+    let s = DesignConfig::from_toml("").unwrap().setup().unwrap();
+    assert_eq!(s.plant.rigid.name(), "short_period");
+    assert_eq!(s.options.disk_radius, Some(1e4));
+    assert_eq!(s.options.backoff, 0.05);
+    assert_eq!(s.temperature_range, [0.0, 5000.0]);
+    assert_eq!(s.plant.model.uncertainty.damping, 0.20);
+    assert_eq!(s.plant.model.uncertainty.frequency, 0.05);
+    assert_eq!(s.plant.model.uncertainty.mode_shape, 0.05);
+    assert_eq!(s.plant.model.weights.w_n, 0.01);
+    let s =
+        DesignConfig::from_toml("rigid_synthesis_model = \"four_state\"\npole_region = false\n")
+            .unwrap()
+            .setup()
+            .unwrap();
+    assert_eq!(s.plant.rigid.name(), "four_state");
+    assert_eq!(s.options.disk_radius, None);
+}
+
+#[test]
+fn bad_configs_are_refused_naming_the_key() {
+    refused("unknown_key = 1\n", "unknown_key");
+    refused("[uncertainty]\ndampng = 0.2\n", "dampng");
+    refused("[uncertainty]\ndamping = nan\n", "uncertainty.damping");
+    refused(
+        "[uncertainty]\nfrequency = -0.05\n",
+        "uncertainty.frequency",
+    );
+    refused(
+        "[uncertainty]\nmode_shape = -1.0\n",
+        "uncertainty.mode_shape",
+    );
+    refused("backoff = -0.1\n", "backoff");
+    refused("disk_radius_rad_s = nan\n", "disk_radius_rad_s");
+    refused("disk_radius_rad_s = -5.0\n", "disk_radius_rad_s");
+    refused(
+        "temperature_range = [5000.0, 5000.0]\n",
+        "temperature_range",
+    );
+    refused("temperature_range = [1.0, 0.0]\n", "temperature_range");
+    refused("[weights]\nw_n = nan\n", "weights.w_n");
+    refused(
+        "[weights]\nw_k = { zeros = [-25.0], poles = [nan], gain = 1.0 }\n",
+        "weights.w_k",
+    );
+    refused(
+        "[weights]\nw_p = { zeros = [-1.0], poles = [1.0], gain = 1.0 }\n",
+        "weights.w_p",
+    );
+    refused("[desired]\ndamping = 1.5\n", "desired");
+    refused(
+        "rigid_synthesis_model = \"full\"\n",
+        "rigid_synthesis_model",
+    );
+}
