@@ -99,5 +99,6 @@ pub fn fixture_controller() -> ControllerFile {
 /// Plant data for unit tests of the simulation core.
 #[cfg(test)]
 pub(crate) fn plant_for_tests() -> crate::sim::PlantData {
-    crate::sim::plant::spec_plant_for_tests()
+    crate::sim::plant::from_model_and_design(&fixture_controller().design)
+        .expect("default model is valid")
 }

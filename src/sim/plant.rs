@@ -104,42 +104,49 @@ impl PlantData {
     }
 }
 
-/// The SPEC 2 numbers for unit tests of the core only, until the model binding is used.
-/// TEMPORARY: replaced by `from_model_and_design` when `crate::model` lands.
-#[cfg(test)]
-pub(crate) fn spec_plant_for_tests() -> PlantData {
-    #[rustfmt::skip]
-    let a_rigid = DMatrix::from_row_slice(5, 5, &[
-        0.0, 0.0, -7702.0808, 7702.0808, 0.0,
-        0.0, -0.001346, 21.284, -32.2, 0.0,
-        0.0, -9.919e-7, -0.0696, 0.0, 1.0,
-        0.0, 0.0, 0.0, 0.0, 1.0,
-        0.0, -2.08e-6, 2.945, 0.0, 0.0,
-    ]);
-    let b_r = DMatrix::from_row_slice(5, 1, &[0.0, -37.19, -0.01121, 0.0, -1.49]);
-    let mut k = DMatrix::zeros(1, 5);
-    k[(0, ALPHA)] = 7.767784;
-    k[(0, Q)] = 2.713640;
-    let a_r = &a_rigid + &b_r * k;
-    let mut c_r = DMatrix::zeros(1, 5);
-    c_r[(0, ALPHA)] = 1.0;
-    let wn = 2.0 * std::f64::consts::PI * 2.6;
-    let z: f64 = 0.23;
-    PlantData {
-        a_r,
-        b_r,
-        c_r,
-        mode: ModeCoefficients {
-            r0: -0.4726,
-            r_t: 4.25e-5,
-            i0: 17.6449,
-            i_t: -1.05e-3,
-        },
-        b_e: DMatrix::from_row_slice(2, 1, &[0.0, 1.0]),
-        c_e: DMatrix::from_row_slice(1, 2, &[1.0, 0.0]),
-        desired: (-z * wn, wn * (1.0 - z * z).sqrt()),
-        damping_level: 0.2,
-        frequency_level: 0.05,
-        mode_shape_weight: 0.05,
+/// The plant of the FMU: the model's full augmented rigid body and elastic mode, with the
+/// desired mode and uncertainty levels the controller was designed for (its `design`).
+pub fn from_model_and_design(design: &crate::controller::Design) -> Result<PlantData> {
+    use crate::model::{rigid, DesiredMode, HypersonicModel};
+    let model = HypersonicModel::default();
+    let r = rigid::augmented(rigid::RigidModel::Full)?;
+    let e = model.elastic()?;
+    let desired = DesiredMode {
+        frequency_hz: design.desired_frequency_hz,
+        damping: design.desired_damping,
+    };
+    desired.validate()?;
+    let levels = [
+        ("design.damping_uncertainty", design.damping_uncertainty),
+        ("design.frequency_uncertainty", design.frequency_uncertainty),
+        ("design.w_c", design.w_c),
+    ];
+    for (name, v) in levels {
+        if !(v.is_finite() && v >= 0.0) {
+            return Err(Error::invalid(
+                name,
+                format!("must be finite and >= 0, got {v}"),
+            ));
+        }
     }
+    let e0 = e.eval(&[0.0])?;
+    let p = PlantData {
+        a_r: r.a,
+        b_r: r.b,
+        c_r: r.c,
+        mode: ModeCoefficients {
+            r0: model.mode.r0,
+            r_t: model.mode.r_t,
+            i0: model.mode.i0,
+            i_t: model.mode.i_t,
+        },
+        b_e: e0.b,
+        c_e: e0.c,
+        desired: desired.modal(),
+        damping_level: design.damping_uncertainty,
+        frequency_level: design.frequency_uncertainty,
+        mode_shape_weight: design.w_c,
+    };
+    p.validate()?;
+    Ok(p)
 }
