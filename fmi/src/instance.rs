@@ -27,12 +27,14 @@ use crate::types::fmi2Status::{self, *};
 /// Name of the controller file inside `resources/`.
 pub const CONTROLLER_FILE: &str = "controller.json";
 
+/// Index of `logCalls` in [`LOG_CATEGORIES`].
+const LOG_CALLS: usize = 4;
+
 /// Relative tolerance on the communication point.
 pub const TIME_TOLERANCE: f64 = 1e-9;
 
 /// The simulation model derived from the parameters (rebuilt when they change).
 struct Model {
-    key: Vec<u64>,
     sys: AffineLinear,
     prop: ZohPropagator,
 }
@@ -52,7 +54,13 @@ pub struct Instance {
     /// Everything a saved state holds.
     s: Snapshot,
     model: Option<Model>,
+    /// The parameters changed since the model was built.
+    model_dirty: bool,
     y: Vec<f64>,
+    /// Positions in the variable table of the model's inputs: [temperature, w...].
+    input_idx: Vec<usize>,
+    w: Vec<f64>,
+    x: DVector<f64>,
 }
 
 fn category_of(status: fmi2Status) -> &'static str {
@@ -170,9 +178,27 @@ impl Instance {
                 x: Vec::new(),
             },
             model: None,
+            model_dirty: true,
             y: vec![0.0; ny],
+            input_idx: Vec::new(),
+            w: Vec::new(),
+            x: DVector::zeros(nx),
             vars,
         };
+        let names: &[&str] = match variant {
+            Variant::ClosedLoop => &["temperature", "elevon_cmd"],
+            Variant::Controller => &["temperature", "alpha_measured", "alpha_desired"],
+        };
+        inst.input_idx = names
+            .iter()
+            .map(|n| {
+                inst.vars
+                    .iter()
+                    .position(|v| v.name == *n)
+                    .expect("input of the table")
+            })
+            .collect();
+        inst.w = vec![0.0; names.len() - 1];
         inst.s = inst.initial_snapshot();
         Ok(inst)
     }
@@ -235,7 +261,9 @@ impl Instance {
 
     /// Check that `call` is allowed now; log and return fmi2Error if not.
     pub fn check(&self, call: Call, name: &str) -> Result<(), fmi2Status> {
-        self.log(fmi2OK, &format!("{name} (state {})", self.s.state.name()));
+        if self.logging_on && self.categories[LOG_CALLS] {
+            self.log(fmi2OK, &format!("{name} (state {})", self.s.state.name()));
+        }
         if allowed(call, self.s.state) {
             Ok(())
         } else {
@@ -335,6 +363,7 @@ impl Instance {
             return s;
         }
         self.s = self.initial_snapshot();
+        self.model_dirty = true;
         self.logging_on = self.instantiation_logging;
         self.categories.iter_mut().for_each(|c| *c = true);
         fmi2OK
@@ -371,19 +400,8 @@ impl Instance {
         }
     }
 
-    /// Values of the parameters (what the model depends on), as bits.
-    fn model_key(&self) -> Vec<u64> {
-        self.vars
-            .iter()
-            .zip(&self.s.values)
-            .filter(|(v, _)| v.causality == Causality::Parameter)
-            .map(|(_, x)| x.to_bits())
-            .collect()
-    }
-
     fn ensure_model(&mut self) -> Result<(), String> {
-        let key = self.model_key();
-        if self.model.as_ref().is_some_and(|m| m.key == key) {
+        if self.model.is_some() && !self.model_dirty {
             return Ok(());
         }
         let settings = self.settings();
@@ -405,29 +423,26 @@ impl Instance {
             ZohTolerance::default(),
         )
         .map_err(|e| format!("building the propagator: {e}"))?;
-        self.model = Some(Model { key, sys, prop });
+        self.model = Some(Model { sys, prop });
+        self.model_dirty = false;
         Ok(())
     }
 
-    /// Inputs w of the model and the temperature.
-    fn inputs(&self) -> (f64, Vec<f64>) {
-        let t = self.value("temperature");
-        match self.variant {
-            Variant::ClosedLoop => (t, vec![self.value("elevon_cmd")]),
-            Variant::Controller => (
-                t,
-                vec![self.value("alpha_measured"), self.value("alpha_desired")],
-            ),
+    /// Load the inputs w and the state x into the scratch buffers; returns the temperature.
+    fn load_inputs(&mut self) -> f64 {
+        for (k, idx) in self.input_idx[1..].iter().enumerate() {
+            self.w[k] = self.s.values[*idx];
         }
+        self.x.as_mut_slice().copy_from_slice(&self.s.x);
+        self.s.values[self.input_idx[0]]
     }
 
     /// Recompute the outputs from the current state and inputs.
     fn compute_outputs(&mut self) -> Result<(), String> {
         self.ensure_model()?;
-        let (t, w) = self.inputs();
-        let x = DVector::from_column_slice(&self.s.x);
+        let t = self.load_inputs();
         let m = self.model.as_ref().expect("model built");
-        m.sys.output_into(t, &x, &w, &mut self.y);
+        m.sys.output_into(t, &self.x, &self.w, &mut self.y);
         Ok(())
     }
 
@@ -556,6 +571,9 @@ impl Instance {
                     ),
                 );
             } else {
+                if var.causality == Causality::Parameter && self.s.values[*k] != *v {
+                    self.model_dirty = true;
+                }
                 self.s.values[*k] = *v;
             }
         }
@@ -595,20 +613,19 @@ impl Instance {
         if let Err(e) = self.ensure_model() {
             return self.refuse(fmi2Error, call, &e);
         }
-        let (temp, w) = self.inputs();
-        let mut x = DVector::from_column_slice(&self.s.x);
+        let temp = self.load_inputs();
         let m = self.model.as_mut().expect("model built");
-        if let Err(e) = m.prop.step(&mut x, temp, &w, h) {
+        if let Err(e) = m.prop.step(&mut self.x, temp, &self.w, h) {
             return self.refuse(fmi2Error, call, &format!("step failed: {e}"));
         }
-        if x.iter().any(|v| !v.is_finite()) {
+        if self.x.iter().any(|v| !v.is_finite()) {
             return self.refuse(
                 fmi2Error,
                 call,
                 "the state became non-finite; step not applied",
             );
         }
-        self.s.x.copy_from_slice(x.as_slice());
+        self.s.x.copy_from_slice(self.x.as_slice());
         self.s.time = t + h;
         fmi2OK
     }
@@ -650,7 +667,13 @@ impl Instance {
         if snap.state == State::Fatal {
             return Err("a state saved in Fatal cannot be restored".into());
         }
+        let params_changed = self
+            .vars
+            .iter()
+            .zip(self.s.values.iter().zip(&snap.values))
+            .any(|(v, (a, b))| v.causality == Causality::Parameter && a.to_bits() != b.to_bits());
         self.s = snap.clone();
+        self.model_dirty |= params_changed;
         Ok(())
     }
 }

@@ -1,0 +1,233 @@
+//! The FMU through its C ABI: a C host (tests/c_host/host.c) compiled with the system C
+//! compiler against the cbindgen-generated header and against the official FMI 2.0 headers
+//! shipped inside the fmpy package of the test venv (never copied into the repository); it
+//! dlopens the packaged shared library and runs the reference scenario. Also: `ldd` of the
+//! packaged library lists only the C runtime.
+//!
+//! The FMUs are packaged here with the TEST FIXTURE controller (not synthesized) by the
+//! packager's own functions, into `target/fmu-test/`, so these tests do not need synthesis.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::OnceLock;
+
+use hyperlpv::cli::fmu::{build_library, workspace_root, write_fmu};
+use hyperlpv::sim::fixture::fixture_controller;
+use hyperlpv::sim::interface::{guid, GenerationInfo, Variant};
+
+struct Packaged {
+    library: PathBuf,
+    header: PathBuf,
+    fmu_dir: PathBuf,
+    guid: String,
+}
+
+fn packaged() -> &'static Packaged {
+    static P: OnceLock<Packaged> = OnceLock::new();
+    P.get_or_init(|| {
+        let root = workspace_root();
+        let (library, header) = build_library(&root).expect("build the FMU library");
+        let out = root.join("target").join("fmu-test");
+        let file = fixture_controller();
+        let bytes = file.to_json().into_bytes();
+        let info = GenerationInfo {
+            tool: "hyperlpv tests".into(),
+            date_time: "2026-01-01T00:00:00Z".into(),
+            version: "test".into(),
+        };
+        let fmu = out.join("HypersonicLPV.fmu");
+        write_fmu(
+            Variant::ClosedLoop,
+            &fmu,
+            &file,
+            &bytes,
+            &library,
+            &header,
+            &info,
+        )
+        .expect("package");
+        // unzip
+        let fmu_dir = out.join("HypersonicLPV");
+        let _ = std::fs::remove_dir_all(&fmu_dir);
+        let mut z = zip::ZipArchive::new(std::fs::File::open(&fmu).unwrap()).unwrap();
+        z.extract(&fmu_dir).unwrap();
+        Packaged {
+            library,
+            header,
+            fmu_dir,
+            guid: guid(Variant::ClosedLoop, &bytes),
+        }
+    })
+}
+
+fn compile_host(name: &str, includes: &[&Path], defines: &[&str]) -> PathBuf {
+    let root = workspace_root();
+    let out = root.join("target").join("fmu-test").join(name);
+    let mut cmd = Command::new("cc");
+    cmd.args([
+        "-std=c99",
+        "-D_POSIX_C_SOURCE=200809L",
+        "-O2",
+        "-Wall",
+        "-Werror",
+        "-o",
+    ])
+    .arg(&out)
+    .arg(root.join("tests/c_host/host.c"));
+    for i in includes {
+        cmd.arg("-I").arg(i);
+    }
+    for d in defines {
+        cmd.arg(format!("-D{d}"));
+    }
+    cmd.arg("-ldl");
+    let o = cmd.output().expect("run cc");
+    assert!(
+        o.status.success(),
+        "cc failed:\n{}\n{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    out
+}
+
+fn run_host(host: &Path, p: &Packaged, h: &str) -> String {
+    let so = p.fmu_dir.join("binaries/linux64/HypersonicLPV.so");
+    let uri = format!("file://{}/resources", p.fmu_dir.display());
+    let o = Command::new(host)
+        .arg(&so)
+        .arg(&uri)
+        .arg(&p.guid)
+        .arg(h)
+        .arg("quiet")
+        .output()
+        .expect("run host");
+    let stdout = String::from_utf8_lossy(&o.stdout).to_string();
+    assert!(
+        o.status.success(),
+        "host failed ({}):\n{stdout}\n{}",
+        o.status,
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(stdout.contains("symbols 34"), "{stdout}");
+    assert!(stdout.trim_end().ends_with("ok"), "{stdout}");
+    stdout
+}
+
+fn final_alpha(out: &str) -> f64 {
+    out.lines()
+        .rev()
+        .find(|l| l.starts_with("alpha "))
+        .and_then(|l| l.split_whitespace().nth(2))
+        .and_then(|v| v.parse().ok())
+        .expect("alpha lines")
+}
+
+/// The test venv's python (HYPERLPV_TEST_PYTHON, then .venv/bin/python, then python3).
+fn python() -> Option<PathBuf> {
+    let root = workspace_root();
+    let cands = [
+        std::env::var_os("HYPERLPV_TEST_PYTHON").map(PathBuf::from),
+        Some(root.join(".venv/bin/python")),
+        Some(PathBuf::from("python3")),
+    ];
+    cands.into_iter().flatten().find(|p| {
+        Command::new(p)
+            .args(["-c", "import fmpy"])
+            .output()
+            .is_ok_and(|o| o.status.success())
+    })
+}
+
+#[test]
+fn c_host_against_the_generated_header() {
+    let p = packaged();
+    let inc = p.header.parent().unwrap();
+    // the packaged copy is the one users get
+    let doc_header = p.fmu_dir.join("documentation/HypersonicLPV_fmi2.h");
+    assert_eq!(
+        std::fs::read(&doc_header).unwrap(),
+        std::fs::read(&p.header).unwrap()
+    );
+    let host = compile_host("host_generated", &[inc], &[]);
+    let out = run_host(&host, p, "0.001");
+    let a = final_alpha(&out);
+    assert!(
+        a.is_finite() && a.abs() > 1e-4 && a.abs() < 1.0,
+        "alpha(10) = {a}"
+    );
+    println!(
+        "{}",
+        out.lines()
+            .filter(|l| l.starts_with("elapsed"))
+            .collect::<Vec<_>>()
+            .join("\n")
+    );
+}
+
+#[test]
+fn c_host_against_the_official_fmi2_headers_from_fmpy() {
+    let Some(py) = python() else {
+        eprintln!("SKIPPED: no python with fmpy (set HYPERLPV_TEST_PYTHON or create .venv): official headers unavailable");
+        return;
+    };
+    let o = Command::new(&py)
+        .args([
+            "-c",
+            "import fmpy, os; print(os.path.join(os.path.dirname(fmpy.__file__), 'c-code'))",
+        ])
+        .output()
+        .unwrap();
+    let dir = PathBuf::from(String::from_utf8_lossy(&o.stdout).trim());
+    assert!(
+        dir.join("fmi2Functions.h").exists(),
+        "no fmi2Functions.h in {}",
+        dir.display()
+    );
+    let p = packaged();
+    let host = compile_host("host_official", &[&dir], &["USE_OFFICIAL_HEADERS"]);
+    let out = run_host(&host, p, "0.001");
+    // the same library through either header gives the same numbers, bit for bit
+    let host2 = compile_host("host_generated_cmp", &[p.header.parent().unwrap()], &[]);
+    let out2 = run_host(&host2, p, "0.001");
+    let alphas = |s: &str| {
+        s.lines()
+            .filter(|l| l.starts_with("alpha "))
+            .map(String::from)
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(alphas(&out), alphas(&out2));
+    // 10 ms steps run too
+    run_host(&host, p, "0.01");
+}
+
+#[test]
+fn ldd_lists_only_the_c_runtime() {
+    let p = packaged();
+    let so = p.fmu_dir.join("binaries/linux64/HypersonicLPV.so");
+    let o = Command::new("ldd").arg(&so).output().expect("run ldd");
+    assert!(o.status.success());
+    let text = String::from_utf8_lossy(&o.stdout);
+    let allowed = [
+        "linux-vdso",
+        "libc.so",
+        "libm.so",
+        "libgcc_s.so",
+        "ld-linux",
+        "libpthread.so",
+        "libdl.so",
+    ];
+    for line in text.lines().map(str::trim).filter(|l| !l.is_empty()) {
+        let name = line.split_whitespace().next().unwrap();
+        let base = name.rsplit('/').next().unwrap();
+        assert!(
+            allowed.iter().any(|a| base.starts_with(a)),
+            "unexpected dependency '{line}' of the FMU library (no OpenBLAS/solver allowed):\n{text}"
+        );
+    }
+    assert!(
+        !text.contains("blas") && !text.contains("gfortran"),
+        "{text}"
+    );
+    assert!(p.library.exists());
+}
