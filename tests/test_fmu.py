@@ -298,8 +298,8 @@ def test_fig9_open_loop_oscillates_closed_loop_tracks_desired(fmu_path, unzipped
     assert e_open > 1e-4
     assert e_closed < 0.5 * e_open
     assert trk_closed < trk_open
-    # the desired model is the same in both runs
-    assert np.array_equal(ro[:, 1], rc[:, 1])
+    # the desired model is the same in both runs (up to rounding: it is propagated jointly)
+    assert np.max(np.abs(ro[:, 1] - rc[:, 1])) < 1e-12
 
 
 def test_frozen_cold_vs_lpv_on_a_hot_temperature(fmu_path, unzipped, is_fixture):

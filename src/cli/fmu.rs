@@ -28,9 +28,13 @@ use crate::sim::interface::{
 /// Arguments of `hyperlpv fmu`.
 #[derive(Debug, clap::Args)]
 pub struct FmuArgs {
-    /// Controller file (JSON, as written by `hyperlpv synth`).
+    /// Controller file (JSON, as written by `hyperlpv synth`). Without it, the controller is
+    /// synthesized and certified here with the default design (or `--config`).
     #[arg(long)]
     pub controller: Option<PathBuf>,
+    /// Design file (TOML) for the synthesis run when no `--controller` is given.
+    #[arg(long, conflicts_with = "controller")]
+    pub config: Option<PathBuf>,
     /// Output path of the closed-loop FMU; the controller-only FMU is written beside it.
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -321,6 +325,35 @@ fn utc_now() -> String {
     )
 }
 
+/// Synthesize and certify the controller (as `hyperlpv synth` does), keep a copy in
+/// `target/fmu/controller.json`, and return its bytes.
+#[cfg(feature = "sdp")]
+fn synthesize(root: &Path, config: Option<&Path>) -> Result<Vec<u8>> {
+    use crate::cli::synth::{load_setup, run_design, summary, write_atomically};
+    let setup = load_setup(config)?;
+    let t0 = std::time::Instant::now();
+    let mut log = |s: &str| eprintln!("[{:7.2} s] {s}", t0.elapsed().as_secs_f64());
+    let outcome = run_design(&setup, &mut log)?;
+    eprint!("{}", summary(&outcome));
+    let mut text = outcome.file.to_json();
+    text.push('\n');
+    let copy = root.join("target").join("fmu").join("controller.json");
+    write_atomically(&copy, &text)?;
+    eprintln!(
+        "hyperlpv fmu: synthesized controller written to {}",
+        copy.display()
+    );
+    Ok(text.into_bytes())
+}
+
+#[cfg(not(feature = "sdp"))]
+fn synthesize(_root: &Path, _config: Option<&Path>) -> Result<Vec<u8>> {
+    Err(Error::invalid(
+        "--controller",
+        "no controller given, and synthesis needs the `sdp` feature: pass --controller FILE",
+    ))
+}
+
 /// Run `hyperlpv fmu`.
 pub fn run(args: FmuArgs) -> Result<()> {
     let root = workspace_root();
@@ -330,10 +363,7 @@ pub fn run(args: FmuArgs) -> Result<()> {
     } else if let Some(p) = &args.controller {
         std::fs::read(p).map_err(|e| io_err(p, e))?
     } else {
-        return Err(Error::invalid(
-            "--controller",
-            "no controller given: pass --controller FILE (a controller file written by `hyperlpv synth`)",
-        ));
+        synthesize(&root, args.config.as_deref())?
     };
     let text =
         std::str::from_utf8(&bytes).map_err(|_| Error::invalid("controller file", "not UTF-8"))?;

@@ -404,8 +404,16 @@ mod timing {
     #[test]
     #[ignore]
     fn scenario_timing() {
-        let plant = fixture::plant_for_tests();
-        let k = ScheduledController::from_file(&fixture::fixture_controller()).unwrap();
+        // HYPERLPV_CONTROLLER=path selects a controller file (default: the test fixture)
+        let file = match std::env::var("HYPERLPV_CONTROLLER") {
+            Ok(p) => {
+                crate::controller::ControllerFile::from_json(&std::fs::read_to_string(p).unwrap())
+                    .unwrap()
+            }
+            Err(_) => fixture::fixture_controller(),
+        };
+        let plant = crate::sim::plant::from_model_and_design(&file.design).unwrap();
+        let k = ScheduledController::from_file(&file).unwrap();
         let sys = closed_loop(&plant, &k, &LoopSettings::default()).unwrap();
         for h in [1e-3, 1e-2] {
             let mut p = ZohPropagator::new(&sys, 0.0, 5000.0, ZohTolerance::default()).unwrap();

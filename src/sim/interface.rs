@@ -692,6 +692,41 @@ pub fn model_description(
     x
 }
 
+/// The interface as Markdown (checked in as `modelDescription/interface.md`; a unit test
+/// keeps the two equal, `HYPERLPV_BLESS=1` rewrites the file).
+pub fn interface_markdown() -> String {
+    let mut m = format!(
+        "# FMU interface (version {INTERFACE_VERSION})\n\n\
+         Generated from `src/sim/interface.rs` (the single source of truth; `modelDescription.xml` is \
+         generated from the same table by `hyperlpv fmu`). Value references are stable; a change \
+         bumps the interface version.\n"
+    );
+    let o = |v: Option<f64>| v.map_or(String::new(), |x| format!("{x}"));
+    for variant in Variant::all() {
+        m.push_str(&format!(
+            "\n## {}\n\n{}\n\n| name | vr | type | causality | variability | unit | start | min | max | feedthrough from |\n|---|---|---|---|---|---|---|---|---|---|\n",
+            variant.model_identifier(),
+            variant.description()
+        ));
+        for v in variant.variables() {
+            m.push_str(&format!(
+                "| {} | {} | {:?} | {:?} | {:?} | {} | {} | {} | {} | {} |\n",
+                v.name,
+                v.vr,
+                v.ty,
+                v.causality,
+                v.variability,
+                v.unit.unwrap_or("-"),
+                o(v.start),
+                o(v.min),
+                o(v.max),
+                v.depends_on.join(", ")
+            ));
+        }
+    }
+    m
+}
+
 /// Look up a variable by value reference and type.
 pub fn find(vars: &[VarDef], ty: VarType, vr: u32) -> Option<&VarDef> {
     vars.iter().find(|v| v.ty == ty && v.vr == vr)
@@ -729,6 +764,21 @@ mod tests {
         assert_ne!(g1, guid(Variant::ClosedLoop, b"{ }"));
         assert_ne!(g1, guid(Variant::Controller, b"{}"));
         assert_eq!(g1, guid(Variant::ClosedLoop, b"{}"));
+    }
+
+    #[test]
+    fn checked_in_interface_doc_is_up_to_date() {
+        let path =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("modelDescription/interface.md");
+        let want = interface_markdown();
+        if std::env::var_os("HYPERLPV_BLESS").is_some() {
+            std::fs::write(&path, &want).unwrap();
+        }
+        let have = std::fs::read_to_string(&path).unwrap_or_default();
+        assert_eq!(
+            have, want,
+            "modelDescription/interface.md is stale: rerun with HYPERLPV_BLESS=1"
+        );
     }
 
     #[test]
