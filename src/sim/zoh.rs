@@ -50,7 +50,7 @@ use crate::sim::affine::AffineLinear;
 pub struct ZohTolerance {
     /// Bound on the local relative error of the step map (2-norm, relative to ||[x; w]||).
     pub local: f64,
-    /// Lagrange degree p (odd: 1, 3, 5, 7).
+    /// Highest Lagrange degree p (odd: 1, 3, 5, 7, 9); the lowest sufficient one is used.
     pub degree: usize,
     /// Largest number of table nodes per step size before falling back to exact steps.
     pub max_nodes: usize,
@@ -69,12 +69,21 @@ impl Default for ZohTolerance {
     }
 }
 
+/// Tables with at most this many nodes are cheap enough to build: the lowest degree that
+/// fits is used (fewer products per step).
+pub const SMALL_TABLE: usize = 64;
+
 /// How a step size is propagated.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Scheme {
-    /// Interpolated table with node spacing `dt` and `nodes` nodes over the extended range;
-    /// `bound` is the a priori local error bound.
-    Table { dt: f64, nodes: usize, bound: f64 },
+    /// Interpolated table of Lagrange degree `degree` with node spacing `dt` and `nodes`
+    /// nodes over the extended range; `bound` is the a priori local error bound.
+    Table {
+        dt: f64,
+        nodes: usize,
+        bound: f64,
+        degree: usize,
+    },
     /// T does not enter the system (or the range is a point): one exponential per step size.
     Constant,
     /// A fresh exponential per step (the table would need more than `max_nodes` nodes).
@@ -233,21 +242,11 @@ impl ZohPropagator {
         Ok(self.tables[k].scheme)
     }
 
-    fn plan(&self, h: f64) -> (Scheme, f64, f64) {
-        let p = self.tol.degree;
+    /// Node spacing, node count and bound for degree p (None if not finite).
+    fn plan_degree(&self, h: f64, p: usize, growth: f64, ext: f64) -> Option<(f64, f64, f64)> {
         let range = self.t_hi - self.t_lo;
-        if self.z1_norm == 0.0 || range == 0.0 {
-            return (Scheme::Constant, self.t_lo, 1.0);
-        }
         let half = p.div_ceil(2) as f64;
-        // mu_2(Z(T)) is convex in T: its maximum over the extended range is at an end. The
-        // extension depends on dT, so bound it with a generous extension of the whole range.
-        let ext = range;
-        let mu = log_norm(&(&self.zs0 + &self.zs1 * (self.t_lo - ext)))
-            .max(log_norm(&(&self.zs0 + &self.zs1 * (self.t_hi + ext))))
-            .max(0.0);
         let cp = stencil_constant(p);
-        let growth = (h * mu).exp();
         let s = (self.tol.local * factorial(p + 1) / (cp * growth)).powf(1.0 / (p + 1) as f64);
         let mut dt = s / (h * self.z1_norm);
         if dt * half > ext {
@@ -256,25 +255,58 @@ impl ZohPropagator {
         let cells = (range / dt).ceil().max(1.0);
         let dt = range / cells;
         let nodes = cells + 2.0 * half + 1.0;
-        if nodes > self.tol.max_nodes as f64 || !dt.is_finite() {
-            return (
+        let bound = cp / factorial(p + 1) * (dt * h * self.z1_norm).powi(p as i32 + 1) * growth;
+        (dt.is_finite() && nodes.is_finite()).then_some((dt, nodes, bound))
+    }
+
+    /// The scheme for step size h: the lowest odd degree p <= `tol.degree` whose table needs
+    /// at most [`SMALL_TABLE`] nodes (fewest matrix-vector products per step), else the degree
+    /// needing the fewest nodes, else exact steps.
+    fn plan(&self, h: f64) -> (Scheme, f64, f64, usize) {
+        let range = self.t_hi - self.t_lo;
+        if self.z1_norm == 0.0 || range == 0.0 {
+            return (Scheme::Constant, self.t_lo, 1.0, 0);
+        }
+        // mu_2(Z(T)) is convex in T: its maximum over the extended range is at an end. The
+        // extension depends on dT, so bound it with a generous extension of the whole range.
+        let ext = range;
+        let mu = log_norm(&(&self.zs0 + &self.zs1 * (self.t_lo - ext)))
+            .max(log_norm(&(&self.zs0 + &self.zs1 * (self.t_hi + ext))))
+            .max(0.0);
+        let growth = (h * mu).exp();
+        let mut best: Option<(usize, f64, f64, f64)> = None;
+        for p in (1..=self.tol.degree).step_by(2) {
+            if let Some((dt, nodes, bound)) = self.plan_degree(h, p, growth, ext) {
+                if nodes <= SMALL_TABLE as f64 {
+                    best = Some((p, dt, nodes, bound));
+                    break;
+                }
+                if best.is_none_or(|b| nodes < b.2) {
+                    best = Some((p, dt, nodes, bound));
+                }
+            }
+        }
+        match best {
+            Some((p, dt, nodes, bound)) if nodes <= self.tol.max_nodes as f64 => (
+                Scheme::Table {
+                    dt,
+                    nodes: nodes as usize,
+                    bound,
+                    degree: p,
+                },
+                self.t_lo - p.div_ceil(2) as f64 * dt,
+                dt,
+                p,
+            ),
+            other => (
                 Scheme::Exact {
-                    nodes_needed: nodes,
+                    nodes_needed: other.map_or(f64::INFINITY, |b| b.2),
                 },
                 self.t_lo,
-                dt,
-            );
+                1.0,
+                0,
+            ),
         }
-        let bound = cp / factorial(p + 1) * (dt * h * self.z1_norm).powi(p as i32 + 1) * growth;
-        (
-            Scheme::Table {
-                dt,
-                nodes: nodes as usize,
-                bound,
-            },
-            self.t_lo - half * dt,
-            dt,
-        )
     }
 
     fn table_index(&mut self, h: f64) -> Result<usize> {
@@ -288,7 +320,7 @@ impl ZohPropagator {
         if let Some(k) = self.tables.iter().position(|t| t.h_bits == bits) {
             return Ok(k);
         }
-        let (scheme, t_origin, dt) = self.plan(h);
+        let (scheme, t_origin, dt, _) = self.plan(h);
         let count = match scheme {
             Scheme::Table { nodes, .. } => nodes,
             Scheme::Constant => 1,
@@ -354,8 +386,7 @@ impl ZohPropagator {
                 let e = self.tables[k].nodes[0].as_ref().expect("node just built");
                 self.out.gemv(1.0, e, &self.v, 0.0);
             }
-            Scheme::Table { .. } => {
-                let p = self.tol.degree;
+            Scheme::Table { degree: p, .. } => {
                 let (origin, dt, len) = {
                     let tb = &self.tables[k];
                     (tb.t_origin, tb.dt, tb.nodes.len())

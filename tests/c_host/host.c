@@ -120,10 +120,11 @@ int main(int argc, char **argv) {
   v[0] = 6000.0;
   CHECK(p_fmi2SetReal(c, &vr_in[0], 1, v) == fmi2Discard, "temperature 6000 is fmi2Discard");
 
-  struct timespec t0, t1;
+  struct timespec t0, t1, u0, u1;
   long steps = (long)(10.0 / h + 0.5);
   double t = 0.0;
   clock_gettime(CLOCK_MONOTONIC, &t0);
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &u0);
   for (long k = 0; k < steps; k++) {
     t = k * h;
     v[0] = 5000.0 * t / 10.0;
@@ -133,9 +134,11 @@ int main(int argc, char **argv) {
     if (p_fmi2GetReal(c, &vr_alpha, 1, &alpha) != fmi2OK) { fprintf(stderr, "FAIL get\n"); return 3; }
     if ((k + 1) % 100 == 0) printf("alpha %.6f %.17g\n", (k + 1) * h, alpha);
   }
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &u1);
   clock_gettime(CLOCK_MONOTONIC, &t1);
   double ms = (t1.tv_sec - t0.tv_sec) * 1e3 + (t1.tv_nsec - t0.tv_nsec) * 1e-6;
-  printf("elapsed_ms %.3f steps %ld\n", ms, steps);
+  double cpu = (u1.tv_sec - u0.tv_sec) * 1e3 + (u1.tv_nsec - u0.tv_nsec) * 1e-6;
+  printf("elapsed_ms %.3f cpu_ms %.3f steps %ld\n", ms, cpu, steps);
   double last;
   CHECK(p_fmi2GetRealStatus(c, fmi2LastSuccessfulTime, &last) == fmi2OK, "last successful time");
   CHECK(last > 9.999 && last < 10.001, "time advanced to 10");
