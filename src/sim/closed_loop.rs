@@ -394,6 +394,39 @@ pub(crate) mod tests {
 }
 
 #[cfg(test)]
+mod stability {
+    use super::*;
+    use crate::sim::fixture;
+
+    #[test]
+    fn fixture_closed_loop_is_stable_except_the_altitude_integrator() {
+        let file = fixture::fixture_controller();
+        let plant = crate::sim::plant::from_model_and_design(&file.design).unwrap();
+        let k = ScheduledController::from_file(&file).unwrap();
+        for enabled in [true, false] {
+            let s = LoopSettings {
+                controller_enabled: enabled,
+                ..Default::default()
+            };
+            let sys = closed_loop(&plant, &k, &s).unwrap();
+            for t in [0.0, 2500.0, 5000.0] {
+                let ev = sys.a(t).complex_eigenvalues();
+                let zeros = ev.iter().filter(|z| z.norm() < 1e-6).count();
+                let worst = ev
+                    .iter()
+                    .filter(|z| z.norm() >= 1e-6)
+                    .map(|z| z.re)
+                    .fold(f64::NEG_INFINITY, f64::max);
+                // altitude integrators of the plant and of the desired model (and the frozen
+                // states of a disabled controller) sit at 0
+                assert!(zeros >= 2, "altitude integrators at T {t}");
+                assert!(worst < -1e-5, "T {t}, enabled {enabled}: max Re {worst}");
+            }
+        }
+    }
+}
+
+#[cfg(test)]
 mod timing {
     use super::*;
     use crate::sim::fixture;
