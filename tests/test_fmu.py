@@ -470,6 +470,63 @@ def test_controller_fmu_matches_an_independent_zoh_of_the_controller(controller_
     s.freeInstance()
 
 
+def test_controller_fmu_wired_to_a_python_plant_converges_to_the_full_fmu(
+        fmu_path, unzipped, controller_path, controller_file, tmp_path):
+    """The controller-only FMU in a sampled-data loop with a Python plant (Jacobi coupling,
+    y and u held over each communication step) converges at first order in the step to the
+    full FMU, whose plant and controller are coupled continuously. (A 1e-9 agreement at a
+    finite step is not possible for a sampled-data coupling of a loop with direct
+    feedthrough; the exact check of the controller FMU itself is the ZOH test above.)"""
+    t_end = 0.5
+    h_full = 1e-3
+    t, temps, elevs = scenario_inputs(h_full, t_end)
+    s = new_slave(fmu_path, unzipped, "full")
+    full = run(s, h_full, temps, elevs)[:, 0]
+    s.freeInstance()
+    d = extract(str(controller_path), unzipdir=str(tmp_path / "w"))
+    md = read_model_description(str(controller_path))
+    ref = Reference(controller_file, enabled=False)
+    errs = []
+    for sub in (1, 10):
+        h = h_full / sub
+        k = FMU2Slave(guid=md.guid, unzipDirectory=d, modelIdentifier="HypersonicLPVController",
+                      instanceName=f"w{sub}")
+        k.instantiate()
+        k.setupExperiment(startTime=0.0)
+        k.enterInitializationMode()
+        k.exitInitializationMode()
+        x = np.zeros(14)
+        err = 0.0
+        for j in range(len(temps)):
+            T, dd = temps[j], elevs[j]
+            A, B, _ = ref.matrices(T)
+            A, B = A[:14, :14], B[:14]
+            bu = np.zeros(14)
+            bu[0:5], bu[5:7] = B_RIGID, B_E
+            Z = np.zeros((16, 16))
+            Z[:14, :14], Z[:14, 14], Z[:14, 15] = A, B, bu
+            E = expm(Z * h)[:14]
+            for _ in range(sub):
+                y1 = ref.g * (C_R @ x[0:5] + C_E @ x[5:7])
+                y2 = C_R @ x[7:12] + C_E @ x[12:14]
+                k.setReal([VRC["temperature"], VRC["alpha_measured"], VRC["alpha_desired"]], [T, y1, y2])
+                u = k.getReal([VRC["controller_cmd"]])[0]
+                k.doStep(currentCommunicationPoint=k_time(k), communicationStepSize=h)
+                x = E @ np.concatenate([x, [dd, u]])
+            err = max(err, abs(ref.alpha(x) - full[j]))
+        k.freeInstance()
+        errs.append(err)
+    print(f"wired loop vs full FMU: max |alpha| difference {errs[0]:.3e} (h = 1 ms), "
+          f"{errs[1]:.3e} (h = 0.1 ms)")
+    assert errs[1] < 0.2 * errs[0]
+    assert errs[1] < 1e-4
+
+
+def k_time(slave):
+    from fmpy.fmi2 import fmi2LastSuccessfulTime
+    return slave.getRealStatus(fmi2LastSuccessfulTime)
+
+
 @pytest.mark.skipif(not os.environ.get("HYPERLPV_BENCH"), reason="benchmark: set HYPERLPV_BENCH=1")
 def test_benchmark_fmpy_step_loop_vs_solve_ivp(fmu_path, unzipped, controller_file):
     """Not a timed test: prints the 10 s scenario's cost through FMPy (Python call overhead
