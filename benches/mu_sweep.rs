@@ -75,6 +75,9 @@ fn report(name: &str, s: &MuSweep) {
         .map(|p| p.upper / p.lower)
         .fold(1.0, f64::max);
     println!("  {name}: worst upper/lower ratio over points with a lower bound: {worst:.4}");
+    for n in s.notes.iter().take(3) {
+        println!("  {name}: note: {n}");
+    }
 }
 
 fn main() {
@@ -146,6 +149,7 @@ fn main() {
             .upper;
         let ub_tight = mu_upper(&s, &m, &tight).expect("upper").beta;
         worst = worst.max((ub_sweep - ub_tight) / ub_tight);
+        println!("  w = {w:.4e}: sweep {ub_sweep:.6}, tight {ub_tight:.6}");
         rows.push(serde_json::json!({
             "w": w,
             "re": (0..7).map(|i| (0..8).map(|j| m[(i, j)].re).collect::<Vec<_>>()).collect::<Vec<_>>(),
@@ -160,6 +164,8 @@ fn main() {
     let out = serde_json::json!({
         "blocks": [["real", 2, 2], ["real", 2, 2], ["complex", 1, 1], ["full", 2, 3]],
         "points": rows,
+        "rust_sweep_seconds_sequential": t_seq,
+        "rust_sweep_seconds_two_threads": t_par,
     });
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("target");
     std::fs::create_dir_all(&dir).expect("target dir");

@@ -55,13 +55,17 @@ use crate::sdp::{AffineMat, Lmi, Sdp, SdpSettings, SdpStatus, Sense};
 /// Options of the upper bound.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MuUpperOptions {
-    /// Stop when an iteration lowers `beta` by less than this relative amount.
+    /// Target relative accuracy of `beta` (relative to the optimal D-G bound). A step with
+    /// scaled optimum `t` stops the iteration when `|t| <= 2 rel_tol` (the current point is
+    /// then optimal to about `rel_tol`), or when `t^2 <= rel_tol / 2`: the iteration converges
+    /// quadratically (observed: the next gap is about `t^2`), so the point returned by that
+    /// step is within about `rel_tol / 4` of the optimum.
     pub rel_tol: f64,
     /// Maximum number of SDP steps per frequency.
     pub max_iter: usize,
     /// Lower limit `delta` of the scaled `D~` in one step (`delta I <= D~ <= I`).
     pub d_floor: f64,
-    /// Bound `g` on the scaled `G~` in one step.
+    /// Trust region `g` of the scaled `G~` in one step: `|G~ - G~_k| <= g`.
     pub g_bound: f64,
     /// Clarabel settings for each step.
     pub sdp: SdpSettings,
@@ -76,9 +80,9 @@ impl Default for MuUpperOptions {
             g_bound: 1e2,
             sdp: SdpSettings {
                 max_iter: 100,
-                tol_gap_abs: 1e-7,
-                tol_gap_rel: 1e-7,
-                tol_feas: 1e-7,
+                tol_gap_abs: 1e-5,
+                tol_gap_rel: 1e-5,
+                tol_feas: 1e-6,
                 verbose: false,
                 chordal: false,
             },
@@ -106,7 +110,11 @@ pub struct MuUpper {
     /// Whether the iteration met `rel_tol` (false: stopped at `max_iter` or by a solver
     /// failure; the bound is still verified, only possibly not optimal).
     pub converged: bool,
-    /// Non-`Solved` solver statuses and failures met on the way.
+    /// Solver status of each SDP step (`Solved` or `AlmostSolved`; a failed step ends the
+    /// iteration and is described in `notes`).
+    pub statuses: Vec<SdpStatus>,
+    /// Solver failures and verification failures met on the way (the bound returned is the
+    /// last verified one).
     pub notes: Vec<String>,
 }
 
@@ -343,83 +351,132 @@ fn sdp_step(
     s: &BlockStructure,
     prm: &[Param],
     mh: &CMatrix,
+    g_ref: &CMatrix,
     opts: &MuUpperOptions,
 ) -> Result<(CMatrix, CMatrix, f64, SdpStatus)> {
     let n = s.padded_size();
     let n2 = 2 * n;
+    let idn = CMatrix::identity(n, n);
+    // D~ = I + sum_v x_v (E_v - tr(E_v)/n I): trace(D~) = n. One diagonal parameter (the
+    // first) is dropped: the remaining directions are independent and span the
+    // trace-zero structured matrices.
+    let v0 = prm
+        .iter()
+        .position(|p| !p.is_g && p.local.trace().re != 0.0)
+        .unwrap_or(0);
+    let basis: Vec<(usize, CMatrix)> = prm
+        .iter()
+        .enumerate()
+        .filter(|&(v, _)| v != v0)
+        .map(|(v, p)| {
+            let e = place(s, p.block, &p.local);
+            if p.is_g {
+                (v, e)
+            } else {
+                let tr = p.local.trace().re / n as f64;
+                (v, e - &idn * c(tr, 0.0))
+            }
+        })
+        .collect();
     let mut sdp = Sdp::new();
     let t = sdp.scalar();
     sdp.minimize_scalar(&t, 1.0);
-    let xs: Vec<_> = prm.iter().map(|_| sdp.scalar()).collect();
-    let mha = mh.adjoint();
+    let xs: Vec<_> = basis.iter().map(|_| sdp.scalar()).collect();
     let mut lmi = Lmi::new(n2);
-    for (p, x) in prm.iter().zip(&xs) {
-        let e = place(s, p.block, &p.local);
-        let cm = if p.is_g {
-            let em = &e * mh;
+    // G~ = G~_ref + sum_v y_v E_v: the constant holds the current point and the trust
+    // region is on the step only. The LMI is taken through the congruence
+    // T = (I + G~_ref^2)^(-1/2) (balanced form, Young, Newlin & Doyle 1995): with
+    // X = M_hat, X* X + j(G X - X* G) - I = (X - jG)*(X - jG) - (I + G^2), so the constant
+    // is Y* Y - I with Y = (X - jG) T a contraction at the current point, and every
+    // coefficient involves only X T = Y + j G T, T and G T, all bounded even when D is nearly
+    // singular and G~_ref is large.
+    let (_, tm) = herm_sqrt(&(&idn + g_ref * g_ref)).ok_or_else(|| {
+        Error::numerical("mu upper bound step", "I + G^2 not positive definite")
+    })?;
+    let y = (mh - g_ref * c(0.0, 1.0)) * &tm;
+    let xt = mh * &tm;
+    let xta = xt.adjoint();
+    let c0 = y.adjoint() * &y - &idn;
+    let c0 = (&c0 + c0.adjoint()) * c(0.5, 0.0);
+    lmi.add(0, 0, &AffineMat::constant(&embed(&c0)))?;
+    for ((v, e), x) in basis.iter().zip(&xs) {
+        let cm = if prm[*v].is_g {
+            let em = &tm * e * &xt;
             (&em - em.adjoint()) * c(0.0, 1.0)
         } else {
-            &mha * &e * mh - &e
+            &xta * e * &xt - &tm * e * &tm
         };
-        let ce = embed(&cm);
-        lmi.add(0, 0, &AffineMat::scaled_identity(x, n2, 1.0).lmul(&ce))?;
+        let cm = (&cm + cm.adjoint()) * c(0.5, 0.0);
+        lmi.add(0, 0, &AffineMat::scaled_identity(x, n2, 1.0).lmul(&embed(&cm)))?;
     }
+    // - t I after the congruence (t is then scaled by at most 1/(1 + |G~|^2) relative to
+    // the un-congruenced LMI, so the stopping rule below uses the actual decrease of beta).
     lmi.add(0, 0, &AffineMat::scaled_identity(&t, n2, -1.0))?;
     sdp.constrain("mu D-G LMI", lmi, Sense::Nsd, 0.0);
     for (j, b) in s.blocks().iter().enumerate() {
-        for is_g in [false, true] {
-            let mine: Vec<usize> = (0..prm.len())
-                .filter(|&v| prm[v].block == j && prm[v].is_g == is_g)
-                .collect();
-            if mine.is_empty() {
-                continue;
-            }
-            // A real-valued block (full d I, or a 1 x 1 scalar) needs no embedding.
-            let real_valued = !b.is_scalar() || b.padded() == 1;
-            let local = |v: usize| -> DMatrix<f64> {
-                if !b.is_scalar() {
-                    DMatrix::from_element(1, 1, 1.0)
-                } else if real_valued {
-                    DMatrix::from_element(1, 1, prm[v].local[(0, 0)].re)
-                } else {
-                    embed(&prm[v].local)
-                }
-            };
-            let sz = if real_valued { 1 } else { 2 * b.padded() };
-            let id = DMatrix::<f64>::identity(sz, sz);
-            let (lo, hi) = if is_g {
-                (-opts.g_bound, opts.g_bound)
+        let o = s.padded_offset(j);
+        let m = b.padded();
+        // A real-valued block (full d I, or a 1 x 1 scalar) needs no embedding.
+        let real_valued = !b.is_scalar() || m == 1;
+        let restrict = |e: &CMatrix| -> DMatrix<f64> {
+            let blk = e.view((o, o), (m, m)).into_owned();
+            if real_valued {
+                DMatrix::from_element(1, 1, blk[(0, 0)].re)
             } else {
-                (opts.d_floor, 1.0)
-            };
-            // X - lo I >= 0
-            let mut l1 = Lmi::new(sz);
-            l1.add(0, 0, &AffineMat::constant(&(&id * -lo)))?;
-            // hi I - X >= 0
-            let mut l2 = Lmi::new(sz);
-            l2.add(0, 0, &AffineMat::constant(&(&id * hi)))?;
-            for &v in &mine {
-                let lv = local(v);
-                l1.add(0, 0, &AffineMat::scaled_identity(&xs[v], sz, 1.0).lmul(&lv))?;
-                l2.add(0, 0, &AffineMat::scaled_identity(&xs[v], sz, -1.0).lmul(&lv))?;
+                embed(&blk)
             }
-            let what = if is_g { "G" } else { "D" };
-            sdp.constrain(&format!("{what} block {j} lower"), l1, Sense::Psd, 0.0);
-            sdp.constrain(&format!("{what} block {j} upper"), l2, Sense::Psd, 0.0);
+        };
+        let sz = if real_valued { 1 } else { 2 * m };
+        let id = DMatrix::<f64>::identity(sz, sz);
+        // D~_j >= d_floor I
+        let mut ld = Lmi::new(sz);
+        ld.add(0, 0, &AffineMat::constant(&(&id * (1.0 - opts.d_floor))))?;
+        for ((v, e), x) in basis.iter().zip(&xs) {
+            if !prm[*v].is_g {
+                let r = restrict(e);
+                if r.iter().any(|&q| q != 0.0) {
+                    ld.add(0, 0, &AffineMat::scaled_identity(x, sz, 1.0).lmul(&r))?;
+                }
+            }
         }
+        sdp.constrain(&format!("D block {j} lower"), ld, Sense::Psd, 0.0);
+        if !b.is_real() {
+            continue;
+        }
+        // |G~_j - G~_ref,j| <= g_bound
+        let mut l1 = Lmi::new(sz);
+        l1.add(0, 0, &AffineMat::constant(&(&id * opts.g_bound)))?;
+        let mut l2 = Lmi::new(sz);
+        l2.add(0, 0, &AffineMat::constant(&(&id * opts.g_bound)))?;
+        for ((v, e), x) in basis.iter().zip(&xs) {
+            if prm[*v].is_g && prm[*v].block == j {
+                let r = restrict(e);
+                l1.add(0, 0, &AffineMat::scaled_identity(x, sz, 1.0).lmul(&r))?;
+                l2.add(0, 0, &AffineMat::scaled_identity(x, sz, -1.0).lmul(&r))?;
+            }
+        }
+        sdp.constrain(&format!("G block {j} lower"), l1, Sense::Psd, 0.0);
+        sdp.constrain(&format!("G block {j} upper"), l2, Sense::Psd, 0.0);
     }
     let sol = sdp.solve("mu upper bound step", &opts.sdp)?;
     if std::env::var_os("HYPERLPV_MU_DEBUG").is_some() {
-        eprintln!("  clarabel: {} iters, solve {:.2} ms, setup {:.2} ms, vars {} rows {}", sol.iterations, sol.solve_time_s * 1e3, sol.setup_time_s * 1e3, sol.n_vars, sol.n_rows);
+        eprintln!(
+            "  clarabel: {} iters, solve {:.2} ms, setup {:.2} ms, vars {} rows {}",
+            sol.iterations,
+            sol.solve_time_s * 1e3,
+            sol.setup_time_s * 1e3,
+            sol.n_vars,
+            sol.n_rows
+        );
     }
-    let mut dt = CMatrix::zeros(n, n);
-    let mut gt = CMatrix::zeros(n, n);
-    for (p, x) in prm.iter().zip(&xs) {
-        let e = place(s, p.block, &p.local) * c(sol.scalar(x), 0.0);
-        if p.is_g {
-            gt += e;
+    let mut dt = idn.clone();
+    let mut gt = g_ref.clone();
+    for ((v, e), x) in basis.iter().zip(&xs) {
+        let term = e * c(sol.scalar(x), 0.0);
+        if prm[*v].is_g {
+            gt += term;
         } else {
-            dt += e;
+            dt += term;
         }
     }
     Ok((dt, gt, sol.scalar(&t), sol.status))
@@ -456,16 +513,19 @@ pub fn mu_upper_warm(
     })?;
     let mut best = (os_beta, d_os, zero.clone(), os_e, os_dm);
     if let Some(w) = warm {
-        if w.d.shape() == (n, n) && w.g.shape() == (n, n) {
-            if let Some((b, e, dm)) = verified_beta(&mp, &w.d, &w.g) {
+        // Only the previous D is reused (with G = 0): starting from a large previous G puts
+        // the steps in badly scaled coordinates where they make slow progress.
+        if w.d.shape() == (n, n) {
+            if let Some((b, e, dm)) = verified_beta(&mp, &w.d, &zero) {
                 if b < best.0 {
-                    best = (b, w.d.clone(), w.g.clone(), e, dm);
+                    best = (b, w.d.clone(), zero.clone(), e, dm);
                 }
             }
         }
     }
     let prm = params(s);
     let mut notes = Vec::new();
+    let mut statuses = Vec::new();
     let mut solves = 0;
     let mut converged = false;
     if mnorm == 0.0 || best.0 <= 1e-14 * mnorm {
@@ -473,16 +533,17 @@ pub fn mu_upper_warm(
     }
     while !converged && solves < opts.max_iter {
         let (beta, d) = (best.0, best.1.clone());
-        let lam = beta * beta;
         // Block-structured square root of D, block by block so the structure is exact.
         let Some((sq, sqi)) = block_sqrt(s, &d) else {
             notes.push("D lost positive definiteness".into());
             break;
         };
         let mh = &sq * &mp * &sqi * c(1.0 / beta, 0.0);
+        let g_ref = &sqi * &best.2 * &sqi * c(1.0 / beta, 0.0);
+        let g_ref = (&g_ref + g_ref.adjoint()) * c(0.5, 0.0);
         solves += 1;
         let t_step = std::time::Instant::now();
-        let (dt, gt, t, status) = match sdp_step(s, &prm, &mh, opts) {
+        let (dt, gt, t, status) = match sdp_step(s, &prm, &mh, &g_ref, opts) {
             Ok(v) => v,
             Err(e) => {
                 notes.push(format!("step {solves}: {e}"));
@@ -492,23 +553,41 @@ pub fn mu_upper_warm(
         if std::env::var_os("HYPERLPV_MU_DEBUG").is_some() {
             eprintln!("mu step {solves}: beta {beta:.6} t {t:.3e} status {status} ({:.1} ms)", t_step.elapsed().as_secs_f64() * 1e3);
         }
-        if status != SdpStatus::Solved {
-            notes.push(format!("step {solves}: solver status {status}"));
+        statuses.push(status);
+        // Ray acceleration: the step (dD, dG) = (D~ - I, G~ - G~_k) is tried with lengths
+        // s = 1, 2, 4, ... while the verified bound keeps decreasing (cheap: one generalized
+        // eigenvalue each). It matters where the infimum is approached with D tending to a
+        // singular matrix, where single steps make slow linear progress.
+        let idn = CMatrix::identity(n, n);
+        let mut step_best: Option<(f64, CMatrix, CMatrix, f64, f64)> = None;
+        let mut len = 1.0;
+        for _ in 0..8 {
+            let ds = &idn + (&dt - &idn) * c(len, 0.0);
+            let gs = &g_ref + (&gt - &g_ref) * c(len, 0.0);
+            if herm_min_eig(&ds) <= 0.0 {
+                break;
+            }
+            let dn = &sq * &ds * &sq;
+            let dn = (&dn + dn.adjoint()) * c(0.5, 0.0);
+            let gn = &sq * &gs * &sq * c(beta, 0.0);
+            let gn = (&gn + gn.adjoint()) * c(0.5, 0.0);
+            match verified_beta(&mp, &dn, &gn) {
+                Some((b, e, dm)) if step_best.as_ref().is_none_or(|sb| b < sb.0) => {
+                    step_best = Some((b, dn, gn, e, dm));
+                }
+                _ => break,
+            }
+            len *= 2.0;
         }
-        let dn = &sq * &dt * &sq;
-        let dn = (&dn + dn.adjoint()) * c(0.5, 0.0);
-        let gn = &sq * &gt * &sq * c(beta, 0.0);
-        let gn = (&gn + gn.adjoint()) * c(0.5, 0.0);
-        match verified_beta(&mp, &dn, &gn) {
-            Some((b, e, dm)) if b < beta => {
-                let rel = (lam - b * b) / lam;
-                best = (b, dn, gn, e, dm);
-                if rel < 2.0 * opts.rel_tol || t > -2.0 * opts.rel_tol {
+        match step_best {
+            Some((b, dn, gn, e, dm)) => {
+                let decrease = (beta - b) / beta;
+                if b < beta {
+                    best = (b, dn, gn, e, dm);
+                }
+                if decrease < opts.rel_tol || t >= -1e-3 * opts.rel_tol {
                     converged = true;
                 }
-            }
-            Some(_) => {
-                converged = true;
             }
             None => {
                 notes.push(format!("step {solves}: returned scalings failed verification"));
@@ -528,6 +607,7 @@ pub fn mu_upper_warm(
         osborne_beta: os_beta,
         sdp_solves: solves,
         converged,
+        statuses,
         notes,
     })
 }
