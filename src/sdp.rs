@@ -705,6 +705,9 @@ impl Sdp {
             ..DefaultSettings::default()
         };
         let setup_time_s = t0.elapsed().as_secs_f64();
+        // Clarabel's "auto" KKT solver: the supernodal faer factorization when clarabel is
+        // built with its `faer-sparse` feature (much faster on the dense blocks PSD cones
+        // create), otherwise the built-in QDLDL.
         let mut solver = DefaultSolver::new(&p, &q, &a, &b, &cones, cl).map_err(|e| {
             Error::invalid(problem, format!("Clarabel refused the problem data: {e:?}"))
         })?;

@@ -632,9 +632,9 @@ pub fn synthesize(
         solves.push(SolveReport::from("back-off (projection)", &s2));
         let xv = crate::sdp::sym(&s2.value(&x));
         let yv = crate::sdp::sym(&s2.value(&y));
-        // (2b) per-vertex controller variables with X, Y fixed.
-        let mut ctrl = Vec::new();
-        let mut ok = true;
+        // (2b) per-vertex controller variables with X, Y fixed: independent problems,
+        // solved on parallel threads (each solve is single-threaded and deterministic).
+        let mut problems = Vec::new();
         for i in 0..nv {
             let mut sdp = Sdp::new();
             let kv = [vertex_vars(p, &mut sdp)];
@@ -650,31 +650,66 @@ pub fn synthesize(
                 opts,
                 &mut sdp,
             )?;
+            problems.push((sdp, kv[0], g));
+        }
+        log(&format!(
+            "{nv} vertex problems (controller variables, X and Y fixed): {} variables each, solving...",
+            problems.first().map_or(0, |pr| pr.0.n_vars())
+        ));
+        let settings = opts.sdp;
+        let solved: Vec<Result<SdpSolution>> = std::thread::scope(|sc| {
+            let handles: Vec<_> = problems
+                .iter()
+                .enumerate()
+                .map(|(i, (sdp, _, _))| {
+                    sc.spawn(move || {
+                        sdp.solve(&format!("vertex {i} controller variables"), &settings)
+                    })
+                })
+                .collect();
+            handles
+                .into_iter()
+                .map(|h| {
+                    h.join().unwrap_or_else(|_| {
+                        Err(Error::numerical(
+                            "synthesize",
+                            "vertex solve thread panicked",
+                        ))
+                    })
+                })
+                .collect()
+        });
+        let mut ctrl = Vec::new();
+        let mut ok = true;
+        for (i, (res, (_, k, g))) in solved.into_iter().zip(&problems).enumerate() {
             let name = format!("vertex {i} controller variables (X, Y fixed)");
-            match solve_reported(&sdp, &name, opts, log) {
-                Ok(s) if s.scalar(&g) <= gamma_backoff * (1.0 + 1e-6) => {
-                    solves.push(SolveReport::from(&name, &s));
-                    let k = kv[0];
-                    ctrl.push([
-                        s.value(&k.ah),
-                        s.value(&k.bh),
-                        s.value(&k.ch),
-                        s.value(&k.dh),
-                    ]);
-                }
+            match res {
                 Ok(s) => {
-                    solves.push(SolveReport::from(&name, &s));
                     log(&format!(
-                        "{name}: gamma_i = {} above the back-off gamma {gamma_backoff}; falling back to the joint problem",
-                        s.scalar(&g)
+                        "{name}: {} after {} iterations, {:.2} s, gamma_{i} = {:.6}",
+                        s.status,
+                        s.iterations,
+                        s.solve_time_s,
+                        s.scalar(g)
                     ));
-                    ok = false;
-                    break;
+                    solves.push(SolveReport::from(&name, &s));
+                    if s.scalar(g) <= gamma_backoff * (1.0 + 1e-6) {
+                        ctrl.push([
+                            s.value(&k.ah),
+                            s.value(&k.bh),
+                            s.value(&k.ch),
+                            s.value(&k.dh),
+                        ]);
+                    } else {
+                        log(&format!(
+                            "{name}: gamma_{i} above the back-off gamma {gamma_backoff}; falling back to the joint problem"
+                        ));
+                        ok = false;
+                    }
                 }
                 Err(e) => {
                     log(&format!("{name}: {e}; falling back to the joint problem"));
                     ok = false;
-                    break;
                 }
             }
         }

@@ -332,7 +332,30 @@ mod imp {
             p.nu(),
             p.vertices.len()
         ));
-        let design = synthesize_and_certify(p, &setup.options, log)?;
+        let rigid_name = setup.plant.rigid.name();
+        let design = synthesize_and_certify(p, &setup.options, log).map_err(|e| match e {
+            Error::Solver {
+                problem,
+                status,
+                primal_residual,
+                dual_residual,
+                iterations,
+            } => Error::Solver {
+                problem: format!(
+                    "{problem} ({rigid_name} synthesis model, {} states)",
+                    p.nx()
+                ),
+                status,
+                primal_residual,
+                dual_residual,
+                iterations,
+            },
+            Error::Numerical { routine, reason } => Error::Numerical {
+                routine: format!("{routine} ({rigid_name} synthesis model)"),
+                reason,
+            },
+            other => other,
+        })?;
         let syn = &design.synthesis;
         let gc = design.certificate.gamma;
         // Frozen-T grid, synthesis model.
