@@ -16,6 +16,7 @@ pub mod lti;
 pub mod model;
 
 pub use error::{Error, Result};
+#[cfg(all(feature = "sdp", feature = "report"))]
 pub mod cli;
 pub mod controller;
 pub mod interconnect;
@@ -26,3 +27,7 @@ pub mod sdp;
 pub mod analysis;
 #[cfg(feature = "sdp")]
 pub mod synthesis;
+#[cfg(feature = "sdp")]
+pub mod study;
+#[cfg(all(feature = "sdp", feature = "report"))]
+pub mod report;

@@ -20,6 +20,10 @@ enum Command {
     Synth(cli::synth::SynthArgs),
     /// Build the FMUs (closed loop and controller only).
     Fmu(cli::fmu::FmuArgs),
+    /// Robustness numbers of a controller: certified gamma, frozen norms, mu, modes.
+    Analyze(cli::analyze::AnalyzeArgs),
+    /// The paper-reproduction report: seed Figs. 4, 6-9 and the summary tables.
+    Report(cli::report::ReportArgs),
 }
 
 fn main() {
@@ -31,6 +35,8 @@ fn main() {
         Command::Model(a) => cli::model::run(a),
         Command::Synth(a) => cli::synth::run(a),
         Command::Fmu(a) => cli::fmu::run(a),
+        Command::Analyze(a) => cli::analyze::run(a),
+        Command::Report(a) => cli::report::run(a),
     };
     if let Err(e) = result {
         eprintln!("hyperlpv: error: {e}");

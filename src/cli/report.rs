@@ -1,0 +1,34 @@
+//! `hyperlpv report`: the paper-reproduction report (figures and summaries) of a controller.
+
+use std::path::PathBuf;
+
+use crate::cli::analyze::{open_controller, options, run_analysis, DEFAULT_CONTROLLER};
+use crate::error::Result;
+
+/// Arguments of `hyperlpv report`.
+#[derive(Debug, clap::Args)]
+pub struct ReportArgs {
+    /// Controller file (from `hyperlpv synth`).
+    #[arg(long, default_value = DEFAULT_CONTROLLER)]
+    pub controller: PathBuf,
+    /// Output directory.
+    #[arg(long, default_value = "target/report")]
+    pub out: PathBuf,
+    /// Coarse grids (3 temperatures, 60 frequencies), used by CI.
+    #[arg(long)]
+    pub coarse: bool,
+}
+
+/// Run `hyperlpv report`.
+pub fn run(args: ReportArgs) -> Result<()> {
+    let sl = open_controller(&args.controller)?;
+    let a = run_analysis(&sl, &options(args.coarse)?)?;
+    let s = crate::report::generate(&args.out, &sl, &a)?;
+    println!("| item | seed value | this project |");
+    println!("|---|---|---|");
+    for r in &s.rows {
+        println!("| {} | {} | {} |", r.item, r.seed, r.this_project);
+    }
+    println!("report written to {}", args.out.display());
+    Ok(())
+}

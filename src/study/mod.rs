@@ -1,0 +1,329 @@
+//! The robustness study of a synthesized controller, from its controller file alone: what
+//! `hyperlpv analyze` prints and `hyperlpv report` plots (seed Figs. 4, 6-9, SPEC 4 and 6).
+//!
+//! The file carries the generalized plant at each vertex (inputs [w; u], outputs [z; y] of
+//! SPEC 2.6) and the vertex controllers. Both are affine in temperature, so the frozen plant
+//! and controller at any T are the multilinear (here affine) interpolation of the vertices,
+//! exactly; the closed loop is the lower LFT `M(T) = F_l(P(T), K(T))`.
+
+pub mod trajectory;
+
+use nalgebra::DMatrix;
+use serde::Serialize;
+
+use crate::analysis::{mu_sweep_ss, Block, BlockStructure, MuSweep, MuSweepOptions};
+use crate::controller::{from_rows, ControllerFile};
+use crate::error::{Error, Result};
+use crate::lpv::ParameterBox;
+use crate::lti::{hinf_norm, modes::modes, ops, StateSpace, HINF_RTOL};
+
+/// A controller file opened for analysis: vertex plants and controllers as systems.
+#[derive(Debug, Clone)]
+pub struct ScheduledLoop {
+    pub file: ControllerFile,
+    pub parameters: ParameterBox,
+    /// Generalized plant per vertex, inputs [w; u], outputs [z; y].
+    pub plants: Vec<StateSpace>,
+    /// Controller per vertex, inputs y, output u (physical units).
+    pub controllers: Vec<StateSpace>,
+    pub nw: usize,
+    pub nz: usize,
+}
+
+impl ScheduledLoop {
+    /// Open a validated controller file.
+    pub fn new(file: ControllerFile) -> Result<Self> {
+        file.validate()?;
+        let parameters = ParameterBox::new(
+            file.parameter_names.clone(),
+            file.parameter_bounds.iter().map(|b| b[0]).collect(),
+            file.parameter_bounds.iter().map(|b| b[1]).collect(),
+        )?;
+        let (nw, nz) = (file.w_names.len(), file.z_names.len());
+        let (nu, ny) = (file.u_names.len(), file.y_names.len());
+        let mut plants = Vec::new();
+        let mut controllers = Vec::new();
+        for (i, v) in file.vertices.iter().enumerate() {
+            let g = &v.generalized_plant;
+            let f = |m: &str| format!("vertices[{i}].generalized_plant.{m}");
+            let n = g.A.len();
+            let a = from_rows(&f("A"), &g.A, n, n)?;
+            let b1 = from_rows(&f("B1"), &g.B1, n, nw)?;
+            let b2 = from_rows(&f("B2"), &g.B2, n, nu)?;
+            let c1 = from_rows(&f("C1"), &g.C1, nz, n)?;
+            let c2 = from_rows(&f("C2"), &g.C2, ny, n)?;
+            let d11 = from_rows(&f("D11"), &g.D11, nz, nw)?;
+            let d12 = from_rows(&f("D12"), &g.D12, nz, nu)?;
+            let d21 = from_rows(&f("D21"), &g.D21, ny, nw)?;
+            let d22 = from_rows(&f("D22"), &g.D22, ny, nu)?;
+            let b = stack_h(&b1, &b2);
+            let c = stack_v(&c1, &c2);
+            let d = stack_v(&stack_h(&d11, &d12), &stack_h(&d21, &d22));
+            plants.push(StateSpace::new(a, b, c, d)?);
+            let k = file.vertex_controller(i)?;
+            if k.nu() != ny || k.ny() != nu {
+                return Err(Error::dimension(
+                    format!("vertices[{i}].controller"),
+                    format!("{ny} inputs, {nu} outputs"),
+                    format!("{} inputs, {} outputs", k.nu(), k.ny()),
+                ));
+            }
+            controllers.push(k);
+        }
+        Ok(ScheduledLoop {
+            file,
+            parameters,
+            plants,
+            controllers,
+            nw,
+            nz,
+        })
+    }
+
+    /// The first parameter's bounds (temperature for the default model).
+    pub fn t_range(&self) -> (f64, f64) {
+        (self.parameters.lower()[0], self.parameters.upper()[0])
+    }
+
+    /// Vertex interpolation of a list of equally shaped systems at theta.
+    fn interpolate(&self, list: &[StateSpace], theta: &[f64]) -> Result<StateSpace> {
+        let w = self.parameters.vertex_weights(theta)?;
+        let mut s = list[0].clone();
+        for m in [&mut s.a, &mut s.b, &mut s.c, &mut s.d] {
+            m.fill(0.0);
+        }
+        for (wi, v) in w.iter().zip(list) {
+            s.a += &v.a * *wi;
+            s.b += &v.b * *wi;
+            s.c += &v.c * *wi;
+            s.d += &v.d * *wi;
+        }
+        Ok(s)
+    }
+
+    /// The frozen generalized plant P(theta).
+    pub fn plant_at(&self, theta: &[f64]) -> Result<StateSpace> {
+        self.interpolate(&self.plants, theta)
+    }
+
+    /// The scheduled controller K(theta).
+    pub fn controller_at(&self, theta: &[f64]) -> Result<StateSpace> {
+        self.interpolate(&self.controllers, theta)
+    }
+
+    /// The frozen closed loop w -> z, `F_l(P(theta), K(theta))`.
+    pub fn closed_loop_at(&self, theta: &[f64]) -> Result<StateSpace> {
+        ops::lft_lower(&self.plant_at(theta)?, &self.controller_at(theta)?)
+    }
+
+    /// The robust-performance block structure of SPEC 4, read off the channel names:
+    /// delta1 I2 (real), delta2 I2 (real), Delta_c (1x1 complex), and the performance block
+    /// (full complex, w_perf = [d, n1, n2] -> z_perf = [e_p, e_k]).
+    pub fn rp_structure(&self) -> Result<BlockStructure> {
+        let count =
+            |names: &[String], prefix: &str| names.iter().filter(|n| n.starts_with(prefix)).count();
+        let (w, z) = (&self.file.w_names, &self.file.z_names);
+        let nd1 = count(z, "z_d1");
+        let nd2 = count(z, "z_d2");
+        let nc = count(z, "z_c");
+        if nd1 != count(w, "w_d1") || nd2 != count(w, "w_d2") || nc != count(w, "w_c") {
+            return Err(Error::invalid(
+                "w_names/z_names",
+                "uncertainty channels do not pair up",
+            ));
+        }
+        let np_z = z.len() - nd1 - nd2 - nc;
+        let np_w = w.len() - nd1 - nd2 - nc;
+        let mut blocks = Vec::new();
+        if nd1 > 0 {
+            blocks.push(Block::real(nd1));
+        }
+        if nd2 > 0 {
+            blocks.push(Block::real(nd2));
+        }
+        if nc > 0 {
+            blocks.push(Block::complex(nc));
+        }
+        blocks.push(Block::full(np_z, np_w));
+        BlockStructure::new(blocks)
+    }
+
+    /// Frozen-T closed-loop H-infinity norms (Hamiltonian method, relative tolerance 1e-6).
+    pub fn frozen_hinf(&self, temps: &[f64]) -> Result<Vec<f64>> {
+        temps
+            .iter()
+            .map(|&t| Ok(hinf_norm(&self.closed_loop_at(&[t])?, HINF_RTOL)?.value))
+            .collect()
+    }
+
+    /// Robust-performance mu sweep of the frozen closed loop at T.
+    pub fn mu_at(&self, t: f64, grid: &[f64], opts: &MuSweepOptions) -> Result<MuSweep> {
+        mu_sweep_ss(
+            &self.rp_structure()?,
+            &self.closed_loop_at(&[t])?,
+            grid,
+            opts,
+        )
+    }
+
+    /// Controller frequency response magnitude |K_{u, y_j}(j w)| at T.
+    pub fn controller_gain(&self, t: f64, input: usize, w: f64) -> Result<f64> {
+        Ok(self.controller_at(&[t])?.freq_response(w)?[(0, input)].norm())
+    }
+}
+
+/// The physical loop (augmented rigid body `rigid` + elastic mode at T, controller on
+/// alpha_meas = alpha, positive feedback u added to the elevon command): its modes.
+pub fn physical_closed_loop(
+    rigid: &StateSpace,
+    elastic_at_t: &StateSpace,
+    controller_at_t: &StateSpace,
+) -> Result<StateSpace> {
+    let plant = ops::parallel(rigid, elastic_at_t)?; // v -> alpha
+                                                     // feedback through the alpha_meas input only (alpha_des is an exogenous input)
+    let k_alpha = ops::select(controller_at_t, &[0], &[0])?;
+    let neg = StateSpace::new(
+        k_alpha.a.clone(),
+        k_alpha.b.clone(),
+        -&k_alpha.c,
+        -&k_alpha.d,
+    )?;
+    ops::feedback(&plant, &neg)
+}
+
+/// One row of the per-temperature table of `analyze`.
+#[derive(Debug, Clone, Serialize)]
+pub struct ModeRow {
+    pub temperature_deg_f: f64,
+    pub frequency_hz: f64,
+    pub damping: f64,
+}
+
+/// The least-damped closed-loop mode between `f_lo` and `f_hi` Hz (the structural band).
+pub fn structural_mode(sys: &StateSpace, f_lo: f64, f_hi: f64) -> Result<Option<(f64, f64)>> {
+    Ok(modes(sys)?
+        .into_iter()
+        .filter(|m| m.freq_hz >= f_lo && m.freq_hz <= f_hi && m.pole.im.abs() > 0.0)
+        .min_by(|a, b| a.zeta.total_cmp(&b.zeta))
+        .map(|m| (m.freq_hz, m.zeta)))
+}
+
+fn stack_h(a: &DMatrix<f64>, b: &DMatrix<f64>) -> DMatrix<f64> {
+    let mut m = DMatrix::zeros(a.nrows(), a.ncols() + b.ncols());
+    m.view_mut((0, 0), a.shape()).copy_from(a);
+    m.view_mut((0, a.ncols()), b.shape()).copy_from(b);
+    m
+}
+
+fn stack_v(a: &DMatrix<f64>, b: &DMatrix<f64>) -> DMatrix<f64> {
+    let mut m = DMatrix::zeros(a.nrows() + b.nrows(), a.ncols());
+    m.view_mut((0, 0), a.shape()).copy_from(a);
+    m.view_mut((a.nrows(), 0), b.shape()).copy_from(b);
+    m
+}
+
+/// What `analyze` computes.
+#[derive(Debug, Clone)]
+pub struct AnalyzeOptions {
+    /// Temperatures (degF) of the per-temperature table (mu, frozen norms, modes).
+    pub temperatures: Vec<f64>,
+    /// Frequency grid (rad/s) of the mu sweeps.
+    pub grid: Vec<f64>,
+    pub mu: MuSweepOptions,
+}
+
+impl Default for AnalyzeOptions {
+    /// 11 temperatures over [0, 5000] degF, 200 log-spaced frequencies over 1e-2..1e3 rad/s
+    /// (SPEC 4), refined near the peaks.
+    fn default() -> Self {
+        AnalyzeOptions {
+            temperatures: (0..=10).map(|k| 500.0 * k as f64).collect(),
+            grid: crate::analysis::default_grid(),
+            mu: MuSweepOptions::default(),
+        }
+    }
+}
+
+/// The numbers of `hyperlpv analyze --json` (lists aligned with `temperatures`).
+#[derive(Debug, Clone, Serialize)]
+pub struct Analysis {
+    pub temperatures: Vec<f64>,
+    /// Verified mu upper-bound peak over frequency, per temperature.
+    pub mu_upper_peak: Vec<f64>,
+    /// Checked mu lower-bound peak (0 where no perturbation passed the check).
+    pub mu_lower_peak: Vec<f64>,
+    /// Frequency (rad/s) of the upper-bound peak.
+    pub mu_peak_frequency_rad_s: Vec<f64>,
+    /// Frozen-T closed-loop H-infinity norm (w -> z), Hamiltonian method, rtol 1e-6.
+    pub frozen_hinf: Vec<f64>,
+    /// The synthesis LMI bound (not a certificate).
+    pub gamma_opt: f64,
+    /// The independently certified LPV gamma from the controller file.
+    pub gamma_certified: f64,
+    /// Least-damped closed-loop mode in the structural band (1-5 Hz) of the physical loop
+    /// (full rigid body + elastic mode + K(T)), per temperature; NaN if none.
+    pub closed_loop_mode_hz: Vec<f64>,
+    pub closed_loop_damping: Vec<f64>,
+    /// The same for the open loop (the elastic mode itself).
+    pub open_loop_mode_hz: Vec<f64>,
+    pub open_loop_damping: Vec<f64>,
+    /// Controller order.
+    pub controller_order: usize,
+    /// Solver notes of the mu sweeps (non-Solved statuses), prefixed by the temperature.
+    pub notes: Vec<String>,
+    /// Per temperature, the full sweeps (for the figures; not serialized).
+    #[serde(skip)]
+    pub sweeps: Vec<MuSweep>,
+}
+
+/// Structural band for [`structural_mode`] (Hz): the elastic mode lives at 1.97-2.81 Hz.
+pub const STRUCTURAL_BAND_HZ: (f64, f64) = (1.0, 5.0);
+
+/// Run the analysis. `progress` is called with (done, total, temperature) before each sweep.
+pub fn analyze(
+    sl: &ScheduledLoop,
+    opts: &AnalyzeOptions,
+    mut progress: impl FnMut(usize, usize, f64),
+) -> Result<Analysis> {
+    let model = crate::model::HypersonicModel::default();
+    let rigid = model.rigid(crate::model::RigidModel::Full)?;
+    let elastic = model.elastic()?;
+    let nt = opts.temperatures.len();
+    let mut a = Analysis {
+        temperatures: opts.temperatures.clone(),
+        mu_upper_peak: Vec::with_capacity(nt),
+        mu_lower_peak: Vec::with_capacity(nt),
+        mu_peak_frequency_rad_s: Vec::with_capacity(nt),
+        frozen_hinf: sl.frozen_hinf(&opts.temperatures)?,
+        gamma_opt: sl.file.gamma,
+        gamma_certified: sl.file.gamma_certified,
+        closed_loop_mode_hz: Vec::with_capacity(nt),
+        closed_loop_damping: Vec::with_capacity(nt),
+        open_loop_mode_hz: Vec::with_capacity(nt),
+        open_loop_damping: Vec::with_capacity(nt),
+        controller_order: sl.controllers[0].nx(),
+        notes: Vec::new(),
+        sweeps: Vec::with_capacity(nt),
+    };
+    for (j, &t) in opts.temperatures.iter().enumerate() {
+        progress(j, nt, t);
+        let sw = sl.mu_at(t, &opts.grid, &opts.mu)?;
+        a.mu_upper_peak.push(sw.upper_peak.1);
+        a.mu_lower_peak.push(sw.lower_peak.1);
+        a.mu_peak_frequency_rad_s.push(sw.upper_peak.0);
+        a.notes
+            .extend(sw.notes.iter().map(|n| format!("T = {t} degF: {n}")));
+        a.sweeps.push(sw);
+        let e = elastic.eval(&[t])?;
+        let cl = physical_closed_loop(&rigid, &e, &sl.controller_at(&[t])?)?;
+        let (band_lo, band_hi) = STRUCTURAL_BAND_HZ;
+        let (f, z) = structural_mode(&cl, band_lo, band_hi)?.unwrap_or((f64::NAN, f64::NAN));
+        a.closed_loop_mode_hz.push(f);
+        a.closed_loop_damping.push(z);
+        let (f, z) = model.mode.mode(t);
+        a.open_loop_mode_hz.push(f);
+        a.open_loop_damping.push(z);
+    }
+    progress(nt, nt, f64::NAN);
+    Ok(a)
+}
