@@ -610,7 +610,12 @@ impl Sdp {
     }
 
     /// Assemble and solve. `problem` names the SDP in errors.
+    ///
+    /// OpenBLAS is switched to one thread first (`openblas_set_num_threads(1)`): it reads
+    /// `OPENBLAS_NUM_THREADS` when the library is loaded, before `main` can set it, and a
+    /// multi-threaded BLAS changes the rounding from run to run.
     pub fn solve(&self, problem: &str, settings: &SdpSettings) -> Result<SdpSolution> {
+        single_threaded_blas();
         let t0 = Instant::now();
         let n = self.nvars;
         let mut q = vec![0.0; n];
@@ -737,6 +742,18 @@ impl Sdp {
             n_rows: m_rows,
         })
     }
+}
+
+extern "C" {
+    /// OpenBLAS's thread-count setter (the system OpenBLAS linked through `openblas-src`).
+    fn openblas_set_num_threads(num_threads: std::os::raw::c_int);
+}
+
+/// Force single-threaded OpenBLAS once per process (bit-reproducible solves).
+pub fn single_threaded_blas() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    // SAFETY: a plain setter of the linked OpenBLAS, called once, before any solve.
+    ONCE.call_once(|| unsafe { openblas_set_num_threads(1) });
 }
 
 /// Symmetric part `(M + M')/2`.

@@ -693,7 +693,9 @@ pub fn synthesize(
                         s.scalar(g)
                     ));
                     solves.push(SolveReport::from(&name, &s));
-                    if s.scalar(g) <= gamma_backoff * (1.0 + 1e-6) {
+                    // The back-off maximizes t, which makes the projection LMIs nearly active at
+                    // gamma_backoff, so gamma_i lands at gamma_backoff up to solver accuracy.
+                    if s.scalar(g) <= gamma_backoff * (1.0 + 1e-4) {
                         ctrl.push([
                             s.value(&k.ah),
                             s.value(&k.bh),
