@@ -357,3 +357,24 @@ fn summary_markdown(s: &Summary) -> String {
     }
     md
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn residual_oscillation_of_a_sine_on_a_ramp_is_its_peak_to_peak() {
+        // x = 0.01 t + A sin(2 pi 3 t), 1 ms samples: the 1 s moving average removes the ramp
+        // and (over whole periods) the sine, so the residual's peak-to-peak is 2 A.
+        let a = 2e-3;
+        let x: Vec<f64> = (0..10_001)
+            .map(|k| {
+                let t = k as f64 * 1e-3;
+                0.01 * t + a * (2.0 * std::f64::consts::PI * 3.0 * t).sin()
+            })
+            .collect();
+        let r = residual_oscillation(&x, 1001, 1000);
+        assert!((r - 2.0 * a).abs() < 0.02 * a, "{r}");
+        assert_eq!(residual_oscillation(&[1.0; 50], 11, 0), 0.0);
+    }
+}

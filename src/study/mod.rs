@@ -327,3 +327,124 @@ pub fn analyze(
     progress(nt, nt, f64::NAN);
     Ok(a)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::controller::{to_rows, ControllerMatrices, GeneralizedPlantMatrices, Vertex};
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    fn rnd(rng: &mut ChaCha8Rng, r: usize, c: usize) -> DMatrix<f64> {
+        DMatrix::from_fn(r, c, |_, _| rng.random_range(-1.0..1.0))
+    }
+
+    /// A random two-vertex file with the SPEC 2.6 channel names (n = 4, nk = 3).
+    fn random_file(rng: &mut ChaCha8Rng) -> ControllerFile {
+        let mut f = crate::sim::fixture::fixture_controller();
+        let names = |v: &[&str]| v.iter().map(|s| s.to_string()).collect::<Vec<_>>();
+        f.w_names = names(&crate::interconnect::W_NAMES);
+        f.z_names = names(&crate::interconnect::Z_NAMES);
+        f.y_names = names(&crate::interconnect::Y_NAMES);
+        f.u_names = names(&crate::interconnect::U_NAMES);
+        let (n, nk, nw, nz) = (4, 3, f.w_names.len(), f.z_names.len());
+        let (b2, c2, d12, d21) = (
+            rnd(rng, n, 1),
+            rnd(rng, 2, n),
+            rnd(rng, nz, 1),
+            rnd(rng, 2, nw),
+        );
+        f.vertices = (0..2)
+            .map(|i| Vertex {
+                parameters: vec![f.parameter_bounds[0][i]],
+                controller: ControllerMatrices {
+                    A: to_rows(&(rnd(rng, nk, nk) - DMatrix::identity(nk, nk) * 3.0)),
+                    B: to_rows(&rnd(rng, nk, 2)),
+                    C: to_rows(&rnd(rng, 1, nk)),
+                    D: to_rows(&rnd(rng, 1, 2)),
+                },
+                generalized_plant: GeneralizedPlantMatrices {
+                    A: to_rows(&(rnd(rng, n, n) - DMatrix::identity(n, n) * 3.0)),
+                    B1: to_rows(&rnd(rng, n, nw)),
+                    B2: to_rows(&b2),
+                    C1: to_rows(&rnd(rng, nz, n)),
+                    C2: to_rows(&c2),
+                    D11: to_rows(&rnd(rng, nz, nw)),
+                    D12: to_rows(&d12),
+                    D21: to_rows(&d21),
+                    D22: to_rows(&DMatrix::zeros(2, 1)),
+                },
+            })
+            .collect();
+        f
+    }
+
+    #[test]
+    fn closed_loop_matches_the_explicit_formula_and_interpolates_affinely() {
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let sl = ScheduledLoop::new(random_file(&mut rng)).unwrap();
+        let (lo, hi) = sl.t_range();
+        let t = lo + 0.3 * (hi - lo);
+        let p = sl.plant_at(&[t]).unwrap();
+        let k = sl.controller_at(&[t]).unwrap();
+        // the vertex interpolation is the affine one
+        let p0 = &sl.plants[0];
+        let p1 = &sl.plants[1];
+        assert!((&p.a - (&p0.a * 0.7 + &p1.a * 0.3)).amax() < 1e-14);
+        // independent route: [A + B2 DK C2, B2 CK; BK C2, AK] with w -> z channels
+        let (nw, nz, n) = (sl.nw, sl.nz, p.nx());
+        let b1 = p.b.columns(0, nw).into_owned();
+        let b2 = p.b.columns(nw, 1).into_owned();
+        let c1 = p.c.rows(0, nz).into_owned();
+        let c2 = p.c.rows(nz, 2).into_owned();
+        let d11 = p.d.view((0, 0), (nz, nw)).into_owned();
+        let d12 = p.d.view((0, nw), (nz, 1)).into_owned();
+        let d21 = p.d.view((nz, 0), (2, nw)).into_owned();
+        let nk = k.nx();
+        let mut a = DMatrix::zeros(n + nk, n + nk);
+        a.view_mut((0, 0), (n, n))
+            .copy_from(&(&p.a + &b2 * &k.d * &c2));
+        a.view_mut((0, n), (n, nk)).copy_from(&(&b2 * &k.c));
+        a.view_mut((n, 0), (nk, n)).copy_from(&(&k.b * &c2));
+        a.view_mut((n, n), (nk, nk)).copy_from(&k.a);
+        let d = &d11 + &d12 * &k.d * &d21;
+        let mut b = DMatrix::zeros(n + nk, nw);
+        b.view_mut((0, 0), (n, nw))
+            .copy_from(&(&b1 + &b2 * &k.d * &d21));
+        b.view_mut((n, 0), (nk, nw)).copy_from(&(&k.b * &d21));
+        let mut c = DMatrix::zeros(nz, n + nk);
+        c.view_mut((0, 0), (nz, n))
+            .copy_from(&(&c1 + &d12 * &k.d * &c2));
+        c.view_mut((0, n), (nz, nk)).copy_from(&(&d12 * &k.c));
+        let explicit = StateSpace::new(a, b, c, d).unwrap();
+        let cl = sl.closed_loop_at(&[t]).unwrap();
+        for w in [0.1, 3.0, 40.0] {
+            let e = (cl.freq_response(w).unwrap() - explicit.freq_response(w).unwrap()).norm();
+            assert!(e < 1e-10, "w = {w}: {e}");
+        }
+        // RP structure of SPEC 4 read off the names
+        let s = sl.rp_structure().unwrap();
+        assert_eq!(
+            s.blocks(),
+            &[
+                Block::real(2),
+                Block::real(2),
+                Block::complex(1),
+                Block::full(2, 3)
+            ]
+        );
+        assert!(sl.plant_at(&[hi + 1.0]).is_err());
+    }
+
+    #[test]
+    fn physical_loop_without_controller_keeps_the_open_loop_mode() {
+        let m = crate::model::HypersonicModel::default();
+        let rigid = m.rigid(crate::model::RigidModel::Full).unwrap();
+        let e = m.elastic().unwrap().eval(&[5000.0]).unwrap();
+        let zero = StateSpace::gain(DMatrix::zeros(1, 2)).unwrap();
+        let cl = physical_closed_loop(&rigid, &e, &zero).unwrap();
+        let (f, z) = structural_mode(&cl, 1.0, 5.0).unwrap().unwrap();
+        let (f0, z0) = m.mode.mode(5000.0);
+        assert!((f - f0).abs() < 1e-9 && (z - z0).abs() < 1e-9, "{f} {z}");
+    }
+}
