@@ -1,8 +1,14 @@
 #!/usr/bin/env bash
-# The main job: set up, then print the default model (Table 2 check, rigid-body poles,
-# generalized-plant dimensions). Later issues extend this to the FMU and the report.
+# The main job: set up, synthesize and certify the default controller, build both FMUs and
+# write the paper-reproduction report (figures + summaries) with the full SPEC 4 grids.
+#   target/controller.json, target/fmu/HypersonicLPV.fmu, target/fmu/HypersonicLPVController.fmu,
+#   target/report/{fig4,fig6,fig7,fig8,fig9}.{png,svg}, target/report/summary.{md,json}
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup.sh
 export OPENBLAS_NUM_THREADS=1
-cargo run --release --locked -q -- model
+bin=target/release/hyperlpv
+$bin model
+$bin synth --out target/controller.json
+$bin fmu --controller target/controller.json
+$bin report --controller target/controller.json --out target/report

@@ -1,15 +1,16 @@
 #!/usr/bin/env bash
-# Every test: set up, then the Rust tests (unit + integration, whole workspace), lints, and
-# the Python/FMPy tests in tests/ with the project venv.
+# Every test: set up, rustfmt/clippy, synthesize the default controller once (shared by the
+# tests through HYPERLPV_CONTROLLER), the Rust tests of the whole workspace (release build:
+# synthesis and mu sweeps are slow unoptimized), then the Python/FMPy tests in tests/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup.sh
 export OPENBLAS_NUM_THREADS=1
 cargo fmt --all -- --check
 cargo clippy --locked --workspace --all-targets -- -D warnings
+mkdir -p target
+target/release/hyperlpv synth --out target/controller.json
+export HYPERLPV_CONTROLLER="$PWD/target/controller.json"
 cargo test --locked --workspace --release
-if ls tests/test_*.py >/dev/null 2>&1; then
-    .venv/bin/python -m pytest -q tests
-else
-    echo "no Python tests yet"
-fi
+target/release/hyperlpv fmu --controller target/controller.json
+.venv/bin/python -m pytest -q tests
