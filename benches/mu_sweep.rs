@@ -25,7 +25,13 @@ fn system(shift: f64) -> StateSpace {
     let mut rng = ChaCha8Rng::seed_from_u64(7);
     let nx = 12;
     let mut a = DMatrix::zeros(nx, nx);
-    let modes = [(0.3, 0.3), (2.0, 0.1), (8.0, 0.05), (17.6, 0.027), (80.0, 0.2)];
+    let modes = [
+        (0.3, 0.3),
+        (2.0, 0.1),
+        (8.0, 0.05),
+        (17.6, 0.027),
+        (80.0, 0.2),
+    ];
     for (k, &(w, z)) in modes.iter().enumerate() {
         let (w, z) = (w * shift, z * shift);
         let i = 2 * k;

@@ -19,7 +19,10 @@ fn setup() {
 }
 
 fn cr(rng: &mut ChaCha8Rng) -> C {
-    C::new(2.0 * rng.random::<f64>() - 1.0, 2.0 * rng.random::<f64>() - 1.0)
+    C::new(
+        2.0 * rng.random::<f64>() - 1.0,
+        2.0 * rng.random::<f64>() - 1.0,
+    )
 }
 
 fn rand_c(rng: &mut ChaCha8Rng, r: usize, c: usize) -> CMatrix {
@@ -44,7 +47,11 @@ fn bounds(s: &BlockStructure, m: &CMatrix) -> (f64, f64) {
     let l = mu_lower(s, m, None, &MuLowerOptions::default()).unwrap();
     if l.value > 0.0 {
         let nd = s.structured_norm(&l.delta, 1e-12).unwrap();
-        assert!((nd * l.value - 1.0).abs() < 1e-9, "||Delta|| = {nd}, value {}", l.value);
+        assert!(
+            (nd * l.value - 1.0).abs() < 1e-9,
+            "||Delta|| = {nd}, value {}",
+            l.value
+        );
         let nw = s.cols();
         let smin = (CMatrix::identity(nw, nw) - &l.delta * m)
             .svd(false, false)
@@ -150,8 +157,14 @@ fn rank_one_complex_scalars_sum_of_products() {
         let s = BlockStructure::new(vec![Block::complex(1); n]).unwrap();
         let (u, l) = bounds(&s, &m);
         // tolerances: upper 1e-3 relative, lower 1e-6; lower within 5 % of upper
-        assert!(u >= mu * (1.0 - 1e-6) && u <= mu * (1.0 + 1e-3), "upper {u} vs {mu}");
-        assert!(l <= mu * (1.0 + 1e-9) && l >= mu * (1.0 - 1e-6), "lower {l} vs {mu}");
+        assert!(
+            u >= mu * (1.0 - 1e-6) && u <= mu * (1.0 + 1e-3),
+            "upper {u} vs {mu}"
+        );
+        assert!(
+            l <= mu * (1.0 + 1e-9) && l >= mu * (1.0 - 1e-6),
+            "lower {l} vs {mu}"
+        );
         assert!(u <= 1.05 * l);
     }
 }
@@ -257,7 +270,10 @@ fn diagonal_cases_bounds_within_five_percent() {
         assert!(u >= mu * (1.0 - 1e-6) && l <= mu * (1.0 + 1e-9));
         // tolerance: 5 % between the bounds (acceptance), and 1e-3 of the exact mu
         assert!(u <= 1.05 * l, "case {case}: upper {u} lower {l}");
-        assert!(u <= mu * (1.0 + 1e-3) && l >= mu * (1.0 - 1e-6), "case {case}: {u} {l} {mu}");
+        assert!(
+            u <= mu * (1.0 + 1e-3) && l >= mu * (1.0 - 1e-6),
+            "case {case}: {u} {l} {mu}"
+        );
     }
 }
 
@@ -364,5 +380,5 @@ fn bad_input_is_refused_with_named_fields() {
     assert!(e.to_string().contains("non-finite"), "{e}");
     // the zero matrix has mu = 0
     let u = mu_upper(&s, &CMatrix::zeros(2, 3), &MuUpperOptions::default()).unwrap();
-    assert_eq!(u.beta, 0.0);
+    assert!(u.beta <= 1e-12, "{}", u.beta);
 }

@@ -111,7 +111,7 @@ pub(crate) fn herm_sqrt(d: &CMatrix) -> Option<(CMatrix, CMatrix)> {
             return None;
         }
         let v = eig.eigenvectors.column(k);
-        let vv = &v * v.adjoint();
+        let vv = v * v.adjoint();
         s += &vv * c(l.sqrt(), 0.0);
         si += &vv * c(1.0 / l.sqrt(), 0.0);
     }
@@ -151,7 +151,8 @@ mod tests {
 
     #[test]
     fn geneig_and_eigs() {
-        let a = CMatrix::from_row_slice(2, 2, &[c(2.0, 0.0), c(0.0, 1.0), c(0.0, -1.0), c(2.0, 0.0)]);
+        let a =
+            CMatrix::from_row_slice(2, 2, &[c(2.0, 0.0), c(0.0, 1.0), c(0.0, -1.0), c(2.0, 0.0)]);
         let d = CMatrix::identity(2, 2);
         assert!((gen_eig_max(&a, &d).unwrap() - 3.0).abs() < 1e-12);
         let e = eigenvalues(&a).unwrap();

@@ -92,7 +92,7 @@ fn block_q(s: &BlockStructure, a: &CVector, w: &CVector, mode: RealMode) -> CMat
             Block::FullComplex { .. } => {
                 let (na, nw) = (aj.norm(), wj.norm());
                 if na > tiny && nw > tiny {
-                    let blk = &wj * aj.adjoint() * c(1.0 / (na * nw), 0.0);
+                    let blk = wj * aj.adjoint() * c(1.0 / (na * nw), 0.0);
                     q.view_mut((o, o), (m, m)).copy_from(&blk);
                 }
             }
@@ -254,7 +254,7 @@ pub fn mu_lower(
     opts: &MuLowerOptions,
 ) -> Result<MuLower> {
     s.check_matrix("M", m)?;
-    if !(opts.check_tol > 0.0) {
+    if opts.check_tol.is_nan() || opts.check_tol <= 0.0 {
         return Err(Error::invalid("MuLowerOptions.check_tol", "must be > 0"));
     }
     let n = s.padded_size();
@@ -293,9 +293,7 @@ pub fn mu_lower(
     }
     let has_real = s.has_real();
     let has_complex = s.has_complex();
-    let modes: &[RealMode] = if has_real && has_complex {
-        &[RealMode::Vertex, RealMode::AsComplex]
-    } else if has_real {
+    let modes: &[RealMode] = if has_real {
         &[RealMode::Vertex, RealMode::AsComplex]
     } else {
         &[RealMode::AsComplex]
@@ -313,9 +311,11 @@ pub fn mu_lower(
         let mut idx: Vec<usize> = (0..eigs.len()).collect();
         idx.sort_by(|&i, &j| eigs[j].norm().total_cmp(&eigs[i].norm()));
         idx.truncate(2);
-        if let Some(k) = (0..eigs.len())
-            .min_by(|&i, &j| (eigs[i].norm() - beta_hint).abs().total_cmp(&(eigs[j].norm() - beta_hint).abs()))
-        {
+        if let Some(k) = (0..eigs.len()).min_by(|&i, &j| {
+            (eigs[i].norm() - beta_hint)
+                .abs()
+                .total_cmp(&(eigs[j].norm() - beta_hint).abs())
+        }) {
             if !idx.contains(&k) {
                 idx.push(k);
             }
@@ -344,7 +344,11 @@ pub fn mu_lower(
                     }
                     qq
                 };
-                let th = if lam.re >= 0.0 { lam.arg() } else { (-lam).arg() };
+                let th = if lam.re >= 0.0 {
+                    lam.arg()
+                } else {
+                    (-lam).arg()
+                };
                 if let Some(cand) = secant_real(&mp, q_of, 0.0, -th, lam, (-7.0, 7.0)) {
                     cands.push(cand);
                 }
@@ -409,6 +413,42 @@ pub fn mu_lower(
                     }
                     consider(&qr, beta, (b.clone(), w.clone()), &mut best);
                 }
+            }
+        }
+    }
+    // Real-parameter search: sign patterns of the real blocks (up to 3 of them) on the best
+    // power-iteration candidate's complex part, each polished as above (phase and one real
+    // parameter), then a grid over each real scalar.
+    let real_idx: Vec<usize> = (0..s.blocks().len())
+        .filter(|&j| s.blocks()[j].is_real())
+        .collect();
+    if !real_idx.is_empty() && real_idx.len() <= 3 && best.value > 0.0 {
+        let dp = s.pad_delta(&best.delta);
+        let base = &dp * c(1.0 / q_norm(s, &dp), 0.0);
+        let vecs = best
+            .vectors
+            .clone()
+            .unwrap_or_else(|| (CVector::zeros(n), CVector::zeros(n)));
+        let set = |q: &mut CMatrix, j: usize, v: f64| {
+            let o = s.padded_offset(j);
+            for r in 0..s.blocks()[j].padded() {
+                q[(o + r, o + r)] = c(v, 0.0);
+            }
+        };
+        for pat in 0..(1usize << real_idx.len()) {
+            let mut q = base.clone();
+            for (bit, &j) in real_idx.iter().enumerate() {
+                set(&mut q, j, if pat >> bit & 1 == 1 { -1.0 } else { 1.0 });
+            }
+            consider(&q, best.value, vecs.clone(), &mut best);
+        }
+        let dp = s.pad_delta(&best.delta);
+        let base = &dp * c(1.0 / q_norm(s, &dp), 0.0);
+        for &j in &real_idx {
+            for k in 0..9 {
+                let mut q = base.clone();
+                set(&mut q, j, -1.0 + 0.25 * k as f64);
+                consider(&q, best.value, vecs.clone(), &mut best);
             }
         }
     }

@@ -270,7 +270,7 @@ fn verified_beta(mp: &CMatrix, d: &CMatrix, g: &CMatrix) -> Option<(f64, f64, f6
         return None;
     }
     let scale = herm_max_eig(&(mp.adjoint() * d * mp)).abs().max(dmin) + f64::MIN_POSITIVE;
-    let mut b2 = lam.max(0.0) * (1.0 + 1e-12) + 1e-15 * scale / dmin;
+    let mut b2 = lam.max(0.0) * (1.0 + 1e-12);
     for _ in 0..20 {
         let beta = b2.sqrt();
         let (e, dm) = certificate(mp, beta, d, g);
@@ -352,6 +352,7 @@ fn sdp_step(
     prm: &[Param],
     mh: &CMatrix,
     g_ref: &CMatrix,
+    balanced_t: bool,
     opts: &MuUpperOptions,
 ) -> Result<(CMatrix, CMatrix, f64, SdpStatus)> {
     let n = s.padded_size();
@@ -390,9 +391,8 @@ fn sdp_step(
     // is Y* Y - I with Y = (X - jG) T a contraction at the current point, and every
     // coefficient involves only X T = Y + j G T, T and G T, all bounded even when D is nearly
     // singular and G~_ref is large.
-    let (_, tm) = herm_sqrt(&(&idn + g_ref * g_ref)).ok_or_else(|| {
-        Error::numerical("mu upper bound step", "I + G^2 not positive definite")
-    })?;
+    let (_, tm) = herm_sqrt(&(&idn + g_ref * g_ref))
+        .ok_or_else(|| Error::numerical("mu upper bound step", "I + G^2 not positive definite"))?;
     let y = (mh - g_ref * c(0.0, 1.0)) * &tm;
     let xt = mh * &tm;
     let xta = xt.adjoint();
@@ -407,11 +407,22 @@ fn sdp_step(
             &xta * e * &xt - &tm * e * &tm
         };
         let cm = (&cm + cm.adjoint()) * c(0.5, 0.0);
-        lmi.add(0, 0, &AffineMat::scaled_identity(x, n2, 1.0).lmul(&embed(&cm)))?;
+        lmi.add(
+            0,
+            0,
+            &AffineMat::scaled_identity(x, n2, 1.0).lmul(&embed(&cm)),
+        )?;
     }
-    // - t I after the congruence (t is then scaled by at most 1/(1 + |G~|^2) relative to
-    // the un-congruenced LMI, so the stopping rule below uses the actual decrease of beta).
-    lmi.add(0, 0, &AffineMat::scaled_identity(&t, n2, -1.0))?;
+    // "LMI <= t I" through the congruence is "T LMI T <= t T^2": t keeps its meaning (the
+    // step's predicted decrease of lambda). When Clarabel fails on that form (T^2 can be
+    // badly conditioned), the step is retried with "T LMI T <= t I", whose t is shrunk by up
+    // to 1/(1 + |G~|^2) but which is always well posed.
+    if balanced_t {
+        let t2 = embed(&(&tm * &tm));
+        lmi.add(0, 0, &AffineMat::scaled_identity(&t, n2, -1.0).lmul(&t2))?;
+    } else {
+        lmi.add(0, 0, &AffineMat::scaled_identity(&t, n2, -1.0))?;
+    }
     sdp.constrain("mu D-G LMI", lmi, Sense::Nsd, 0.0);
     for (j, b) in s.blocks().iter().enumerate() {
         let o = s.padded_offset(j);
@@ -459,16 +470,6 @@ fn sdp_step(
         sdp.constrain(&format!("G block {j} upper"), l2, Sense::Psd, 0.0);
     }
     let sol = sdp.solve("mu upper bound step", &opts.sdp)?;
-    if std::env::var_os("HYPERLPV_MU_DEBUG").is_some() {
-        eprintln!(
-            "  clarabel: {} iters, solve {:.2} ms, setup {:.2} ms, vars {} rows {}",
-            sol.iterations,
-            sol.solve_time_s * 1e3,
-            sol.setup_time_s * 1e3,
-            sol.n_vars,
-            sol.n_rows
-        );
-    }
     let mut dt = idn.clone();
     let mut gt = g_ref.clone();
     for ((v, e), x) in basis.iter().zip(&xs) {
@@ -496,8 +497,7 @@ pub fn mu_upper_warm(
     opts: &MuUpperOptions,
 ) -> Result<MuUpper> {
     s.check_matrix("M", m)?;
-    if !(opts.rel_tol > 0.0 && opts.d_floor > 0.0 && opts.d_floor < 1.0 && opts.g_bound > 0.0)
-    {
+    if !(opts.rel_tol > 0.0 && opts.d_floor > 0.0 && opts.d_floor < 1.0 && opts.g_bound > 0.0) {
         return Err(Error::invalid(
             "MuUpperOptions",
             "need rel_tol > 0, 0 < d_floor < 1, g_bound > 0",
@@ -542,17 +542,21 @@ pub fn mu_upper_warm(
         let g_ref = &sqi * &best.2 * &sqi * c(1.0 / beta, 0.0);
         let g_ref = (&g_ref + g_ref.adjoint()) * c(0.5, 0.0);
         solves += 1;
-        let t_step = std::time::Instant::now();
-        let (dt, gt, t, status) = match sdp_step(s, &prm, &mh, &g_ref, opts) {
+        let (dt, gt, t, status) = match sdp_step(s, &prm, &mh, &g_ref, true, opts) {
             Ok(v) => v,
             Err(e) => {
-                notes.push(format!("step {solves}: {e}"));
-                break;
+                notes.push(format!(
+                    "step {solves} (balanced t): {e}; retried with plain t"
+                ));
+                match sdp_step(s, &prm, &mh, &g_ref, false, opts) {
+                    Ok(v) => v,
+                    Err(e) => {
+                        notes.push(format!("step {solves}: {e}"));
+                        break;
+                    }
+                }
             }
         };
-        if std::env::var_os("HYPERLPV_MU_DEBUG").is_some() {
-            eprintln!("mu step {solves}: beta {beta:.6} t {t:.3e} status {status} ({:.1} ms)", t_step.elapsed().as_secs_f64() * 1e3);
-        }
         statuses.push(status);
         // Ray acceleration: the step (dD, dG) = (D~ - I, G~ - G~_k) is tried with lengths
         // s = 1, 2, 4, ... while the verified bound keeps decreasing (cheap: one generalized
@@ -585,12 +589,14 @@ pub fn mu_upper_warm(
                 if b < beta {
                     best = (b, dn, gn, e, dm);
                 }
-                if decrease < opts.rel_tol || t >= -1e-3 * opts.rel_tol {
+                if decrease < opts.rel_tol || t >= -0.1 * opts.rel_tol {
                     converged = true;
                 }
             }
             None => {
-                notes.push(format!("step {solves}: returned scalings failed verification"));
+                notes.push(format!(
+                    "step {solves}: returned scalings failed verification"
+                ));
                 break;
             }
         }

@@ -247,6 +247,22 @@ impl BlockStructure {
         out
     }
 
+    /// Inverse of [`BlockStructure::unpad_delta`]: embed an `n_w x n_z` perturbation into the
+    /// padded `n x n` coordinates (zeros in the padding).
+    pub fn pad_delta(&self, d: &CMatrix) -> CMatrix {
+        let n = self.n_pad;
+        let mut out = CMatrix::zeros(n, n);
+        for (j, b) in self.blocks.iter().enumerate() {
+            for r in 0..b.cols() {
+                for c in 0..b.rows() {
+                    out[(self.pad_off[j] + r, self.pad_off[j] + c)] =
+                        d[(self.col_off[j] + r, self.row_off[j] + c)];
+                }
+            }
+        }
+        out
+    }
+
     /// Check that an `n_w x n_z` matrix lies in the structure (zero off the blocks, real
     /// scalar / complex scalar multiples of the identity on scalar blocks) to a relative
     /// tolerance, and return its norm `max_j ||Delta_j||`.
@@ -258,7 +274,11 @@ impl BlockStructure {
                 format!("{}x{}", delta.nrows(), delta.ncols()),
             ));
         }
-        let scale = delta.iter().map(|v| v.norm()).fold(0.0, f64::max).max(1e-300);
+        let scale = delta
+            .iter()
+            .map(|v| v.norm())
+            .fold(0.0, f64::max)
+            .max(1e-300);
         let mut norm: f64 = 0.0;
         for i in 0..self.n_cols {
             for k in 0..self.n_rows {
