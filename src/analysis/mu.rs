@@ -18,26 +18,37 @@
 //! eigenvalue problem (GEVP, quasi-convex, not an SDP). We solve it by a Dinkelbach-type
 //! iteration where every step is an always-feasible SDP (Clarabel, through [`crate::sdp`]):
 //!
-//! 1. Start from a verified point `(D_0, G_0, lambda_0)`: the better of the previous
-//!    frequency's scalings (warm start) and the complex-only Osborne balance (`G = 0`,
-//!    `D = diag(d_j^2 I)` minimizing `||D^(1/2) M D^(-1/2)||_F`, whose
-//!    `sigma_max(D^(1/2) M D^(-1/2))^2` is a valid `lambda`).
+//! 1. Start from a verified point `(D_0, G_0, lambda_0)`: the better of the complex-only
+//!    Osborne balance (`G = 0`, `D = diag(d_j^2 I)` minimizing `||D^(1/2) M D^(-1/2)||_F`,
+//!    whose `sigma_max(D^(1/2) M D^(-1/2))^2` is a valid `lambda`) and, in sweeps, the
+//!    previous frequency's `D` with `G = 0` (reusing the previous `G` was tried: it starts
+//!    the steps in badly scaled coordinates and they then stall).
 //! 2. Given `(D_k, G_k, lambda_k)` with `S = D_k^(1/2)` (block structured), rescale
-//!    `M_hat = S M S^-1 / sqrt(lambda_k)` (congruence with `S^-1` maps (1) into the same form
-//!    with `D~ = S^-1 D S^-1`, `G~ = S^-1 G S^-1 / sqrt(lambda_k)`) and solve
+//!    `X = S M S^-1 / sqrt(lambda_k)` (congruence with `S^-1` maps (1) into the same form
+//!    with `D~ = S^-1 D S^-1`, `G~ = S^-1 G S^-1 / sqrt(lambda_k)`; the current point is
+//!    `D~ = I`, `G~ = G~_k`) and solve, over `D~ = I + dD` with `trace(dD) = 0` and
+//!    `G~ = G~_k + dG`,
 //!
 //!    ```text
-//!    minimize t  s.t.  M_hat* D~ M_hat + j (G~ M_hat - M_hat* G~) - D~ <= t I,
-//!                      delta I <= D~_j <= I (each block),   -g I <= G~_j <= g I,
+//!    minimize t  s.t.  T (X* D~ X + j (G~ X - X* G~) - D~) T <= t T^2,
+//!                      D~_j >= delta I (each block),   -g I <= dG_j <= g I,
 //!    ```
 //!
-//!    written as a real SDP through `emb(X) = [Re X, -Im X; Im X, Re X]`. `D~ = I`,
-//!    `G~ = G_k` is feasible with `t = 0`, so the problem is always feasible and bounded (no
-//!    slow infeasibility detection); `t < 0` together with `D~ <= I` gives
-//!    `A <= (1 + t) D~` in the scaled problem, i.e. a strictly better `lambda`.
+//!    with the congruence `T = (I + G~_k^2)^(-1/2)` (balanced form, Young, Newlin & Doyle
+//!    1995): `X* X + j(G X - X* G) - I = (X - jG)*(X - jG) - (I + G^2)`, so the constant term
+//!    is `Y* Y - I` with `Y = (X - jG) T` a contraction, and every coefficient involves only
+//!    `X T = Y + jGT`, `T` and `GT`, all bounded even when `D` is nearly singular and `G` large
+//!    (the usual situation near frequencies where `M` is almost real). It is written as a
+//!    real SDP through `emb(X) = [Re X, -Im X; Im X, Re X]`. The current point is feasible
+//!    with `t = 0`, so the problem is always feasible and bounded (no slow infeasibility
+//!    detection), and `t < 0` means `A <= (lambda_k + t lambda_k / lambda_max(D~)) D~`: a
+//!    strictly better `lambda`. If Clarabel fails on this form (`T^2` can be badly
+//!    conditioned) the step is retried with `<= t I` (always well posed, `t` then shrunk).
 //! 3. Map back (`D = S D~ S`, `G = sqrt(lambda_k) S G~ S`) and set `lambda_(k+1)` to the
-//!    generalized eigenvalue `lambda_max(A(D, G), D)` computed in f64. Stop when the relative
-//!    decrease is below the tolerance.
+//!    generalized eigenvalue `lambda_max(A(D, G), D)` computed in f64, trying the step with
+//!    lengths 1, 2, 4, ... while that verified value decreases (cheap ray acceleration: where
+//!    the infimum is approached with a singular `D` single steps make slow linear progress).
+//!    Stop when the relative decrease of `beta` is below `rel_tol` or `t >= -rel_tol / 10`.
 //!
 //! Every returned `beta` is verified a posteriori: `D > 0` and
 //! `lambda_max(A(D, G) - beta^2 D) <= 0` by eigenvalues of the real embedding, enlarging
@@ -55,15 +66,14 @@ use crate::sdp::{AffineMat, Lmi, Sdp, SdpSettings, SdpStatus, Sense};
 /// Options of the upper bound.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MuUpperOptions {
-    /// Target relative accuracy of `beta` (relative to the optimal D-G bound). A step with
-    /// scaled optimum `t` stops the iteration when `|t| <= 2 rel_tol` (the current point is
-    /// then optimal to about `rel_tol`), or when `t^2 <= rel_tol / 2`: the iteration converges
-    /// quadratically (observed: the next gap is about `t^2`), so the point returned by that
-    /// step is within about `rel_tol / 4` of the optimum.
+    /// Stop when a step lowers the verified `beta` by less than this relative amount, or
+    /// when its optimum `t` (the predicted relative decrease of `beta^2`) is above
+    /// `-rel_tol / 10`.
     pub rel_tol: f64,
     /// Maximum number of SDP steps per frequency.
     pub max_iter: usize,
-    /// Lower limit `delta` of the scaled `D~` in one step (`delta I <= D~ <= I`).
+    /// Lower limit `delta` of the scaled `D~` in one step (`D~_j >= delta I`, with
+    /// `trace(D~) = n`).
     pub d_floor: f64,
     /// Trust region `g` of the scaled `G~` in one step: `|G~ - G~_k| <= g`.
     pub g_bound: f64,
