@@ -301,8 +301,7 @@ impl AffineMat {
     }
     /// Merge duplicate (var, r, c) terms and drop zeros; deterministic order.
     fn compress(&mut self) {
-        self.terms
-            .sort_by(|a, b| (a.var, a.c, a.r).cmp(&(b.var, b.c, b.r)));
+        self.terms.sort_by_key(|t| (t.var, t.c, t.r));
         let mut out: Vec<Term> = Vec::with_capacity(self.terms.len());
         for t in self.terms.drain(..) {
             match out.last_mut() {
@@ -672,7 +671,7 @@ impl Sdp {
                 });
             }
         }
-        trip.sort_by(|a, b| (a.0, a.1).cmp(&(b.0, b.1)));
+        trip.sort_by_key(|t| (t.0, t.1));
         let mut colptr = vec![0usize; n + 1];
         let mut rowval = Vec::with_capacity(trip.len());
         let mut nzval: Vec<f64> = Vec::with_capacity(trip.len());

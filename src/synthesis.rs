@@ -618,7 +618,8 @@ pub fn synthesize(
         ));
     }
     let gamma_backoff = (1.0 + opts.backoff) * gamma_opt;
-    let mut result: Option<(f64, DMatrix<f64>, DMatrix<f64>, Vec<[DMatrix<f64>; 4]>)> = None;
+    type Backoff = (f64, DMatrix<f64>, DMatrix<f64>, Vec<[DMatrix<f64>; 4]>);
+    let mut result: Option<Backoff> = None;
     if opts.method == SynthesisMethod::Decoupled {
         // (2a) back-off in the projection form: X, Y only.
         let mut sdp = Sdp::new();
@@ -813,7 +814,7 @@ pub fn factor_coupling(
     let s = &svd.singular_values;
     let smax = s.iter().copied().fold(0.0, f64::max);
     let smin = s.iter().copied().fold(f64::INFINITY, f64::min);
-    if !(smin > 1e-14 * smax.max(1.0)) {
+    if smin.is_nan() || smin <= 1e-14 * smax.max(1.0) {
         return Err(Error::numerical(
             "reconstruction",
             format!("I - X Y is singular (singular values {smin:e} .. {smax:e})"),
@@ -930,7 +931,7 @@ pub fn certify(systems: &[StateSpace], opts: &CertifyOptions) -> Result<Certific
     let p = crate::sdp::sym(&sol.value(&pv));
     let gamma_sdp = sol.scalar(&g);
     let min_eig_p = crate::sdp::eig_range(&p).0;
-    if !(min_eig_p > 0.0) {
+    if min_eig_p.is_nan() || min_eig_p <= 0.0 {
         return Err(Error::numerical(
             "certify",
             format!(

@@ -11,6 +11,7 @@
 //! backoff = 0.05                           # eps of the re-solve at (1 + eps) gamma_opt
 //! kappa = 1.0e4                            # X, Y <= kappa I in the back-off problem
 //! grid_points = 51                         # frozen-T verification grid
+//! method = "decoupled"                     # or "joint" (change of variables throughout)
 //! [uncertainty]
 //! damping = 0.20                           # on r(T)
 //! frequency = 0.05                         # on i(T)
@@ -107,6 +108,7 @@ mod imp {
         backoff: Option<f64>,
         kappa: Option<f64>,
         grid_points: Option<usize>,
+        method: Option<String>,
         #[serde(default)]
         uncertainty: UncertaintyCfg,
         #[serde(default)]
@@ -214,7 +216,18 @@ mod imp {
             } else {
                 None
             };
+            let method = match self.method.as_deref().unwrap_or("decoupled") {
+                "decoupled" => crate::synthesis::SynthesisMethod::Decoupled,
+                "joint" => crate::synthesis::SynthesisMethod::Joint,
+                other => {
+                    return Err(Error::invalid(
+                        "method",
+                        format!("expected \"decoupled\" or \"joint\", got {other:?}"),
+                    ))
+                }
+            };
             let options = SynthesisOptions {
+                method,
                 backoff: nonneg("backoff", self.backoff, d.backoff)?,
                 disk_radius: disk,
                 kappa: positive("kappa", self.kappa, d.kappa)?,
@@ -374,7 +387,7 @@ mod imp {
             .map(|g| g.spectral_abscissa)
             .fold(f64::NEG_INFINITY, f64::max);
         for g in &grid {
-            if !(g.spectral_abscissa < 0.0) {
+            if g.spectral_abscissa.is_nan() || g.spectral_abscissa >= 0.0 {
                 return Err(Error::numerical(
                     "verification",
                     format!(
@@ -404,7 +417,7 @@ mod imp {
             let cl = closed_loop(&pl, &syn.controller.at(th)?)?;
             let sa = cl.spectral_abscissa();
             max_real_four_state = max_real_four_state.max(sa);
-            if !(sa < 0.0) {
+            if sa.is_nan() || sa >= 0.0 {
                 return Err(Error::numerical(
                     "verification",
                     format!(
