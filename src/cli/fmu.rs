@@ -325,10 +325,10 @@ fn utc_now() -> String {
     )
 }
 
-/// Synthesize and certify the controller (as `hyperlpv synth` does), keep a copy in
-/// `target/fmu/controller.json`, and return its bytes.
+/// Synthesize and certify the controller (as `hyperlpv synth` does), keep a copy as
+/// `controller.json` beside the output FMU, and return its bytes.
 #[cfg(feature = "sdp")]
-fn synthesize(root: &Path, config: Option<&Path>) -> Result<Vec<u8>> {
+fn synthesize(out: &Path, config: Option<&Path>) -> Result<Vec<u8>> {
     use crate::cli::synth::{load_setup, run_design, summary, write_atomically};
     let setup = load_setup(config)?;
     let t0 = std::time::Instant::now();
@@ -337,7 +337,7 @@ fn synthesize(root: &Path, config: Option<&Path>) -> Result<Vec<u8>> {
     eprint!("{}", summary(&outcome));
     let mut text = outcome.file.to_json();
     text.push('\n');
-    let copy = root.join("target").join("fmu").join("controller.json");
+    let copy = out.with_file_name("controller.json");
     write_atomically(&copy, &text)?;
     eprintln!(
         "hyperlpv fmu: synthesized controller written to {}",
@@ -347,7 +347,7 @@ fn synthesize(root: &Path, config: Option<&Path>) -> Result<Vec<u8>> {
 }
 
 #[cfg(not(feature = "sdp"))]
-fn synthesize(_root: &Path, _config: Option<&Path>) -> Result<Vec<u8>> {
+fn synthesize(_out: &Path, _config: Option<&Path>) -> Result<Vec<u8>> {
     Err(Error::invalid(
         "--controller",
         "no controller given, and synthesis needs the `sdp` feature: pass --controller FILE",
@@ -357,13 +357,16 @@ fn synthesize(_root: &Path, _config: Option<&Path>) -> Result<Vec<u8>> {
 /// Run `hyperlpv fmu`.
 pub fn run(args: FmuArgs) -> Result<()> {
     let root = workspace_root();
+    let out = args
+        .out
+        .unwrap_or_else(|| root.join("target").join("fmu").join("HypersonicLPV.fmu"));
     let bytes = if args.fixture_controller {
         eprintln!("hyperlpv fmu: packaging the TEST FIXTURE controller (not synthesized)");
         fixture::fixture_controller().to_json().into_bytes()
     } else if let Some(p) = &args.controller {
         std::fs::read(p).map_err(|e| io_err(p, e))?
     } else {
-        synthesize(&root, args.config.as_deref())?
+        synthesize(&out, args.config.as_deref())?
     };
     let text =
         std::str::from_utf8(&bytes).map_err(|_| Error::invalid("controller file", "not UTF-8"))?;
@@ -378,9 +381,6 @@ pub fn run(args: FmuArgs) -> Result<()> {
         }
         None => build_library(&root)?,
     };
-    let out = args
-        .out
-        .unwrap_or_else(|| root.join("target").join("fmu").join("HypersonicLPV.fmu"));
     let info = GenerationInfo {
         tool: format!(
             "hyperlpv {} ({})",
