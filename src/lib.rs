@@ -16,18 +16,18 @@ pub mod lti;
 pub mod model;
 
 pub use error::{Error, Result};
+#[cfg(feature = "sdp")]
+pub mod analysis;
 #[cfg(all(feature = "sdp", feature = "report"))]
 pub mod cli;
 pub mod controller;
 pub mod interconnect;
-pub mod sim;
-#[cfg(feature = "sdp")]
-pub mod sdp;
-#[cfg(feature = "sdp")]
-pub mod analysis;
-#[cfg(feature = "sdp")]
-pub mod synthesis;
-#[cfg(feature = "sdp")]
-pub mod study;
 #[cfg(all(feature = "sdp", feature = "report"))]
 pub mod report;
+#[cfg(feature = "sdp")]
+pub mod sdp;
+pub mod sim;
+#[cfg(feature = "sdp")]
+pub mod study;
+#[cfg(feature = "sdp")]
+pub mod synthesis;
