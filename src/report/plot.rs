@@ -97,6 +97,33 @@ fn bounds(v: impl Iterator<Item = f64>, log: bool) -> (f64, f64) {
     }
 }
 
+/// Upper right, unless the curves reach the top quarter of the plot in its right third (where
+/// the legend would hide them, e.g. the high-frequency mu rise): then upper left.
+fn legend_position(p: &Panel, (x0, x1): (f64, f64), (y0, y1): (f64, f64)) -> SeriesLabelPosition {
+    let frac = |v: f64, lo: f64, hi: f64, log: bool| {
+        if log {
+            (v.ln() - lo.ln()) / (hi.ln() - lo.ln())
+        } else {
+            (v - lo) / (hi - lo)
+        }
+    };
+    let busy = p.series.iter().any(|s| {
+        s.x.iter().zip(&s.y).any(|(&x, &y)| {
+            x.is_finite()
+                && y.is_finite()
+                && (!p.log_x || x > 0.0)
+                && (!p.log_y || y > 0.0)
+                && frac(x, x0, x1, p.log_x) > 2.0 / 3.0
+                && frac(y, y0, y1, p.log_y) > 0.75
+        })
+    });
+    if busy {
+        SeriesLabelPosition::UpperLeft
+    } else {
+        SeriesLabelPosition::UpperRight
+    }
+}
+
 fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> Result<()>
 where
     DB::ErrorType: 'static,
@@ -158,7 +185,7 @@ where
                 .background_style(WHITE.mix(0.85))
                 .border_style(BLACK)
                 .label_font(("sans-serif", 14))
-                .position(SeriesLabelPosition::UpperRight)
+                .position(legend_position(p, (x0, x1), (y0, y1)))
                 .draw()
                 .map_err(|e| err(&e))?;
         }};
