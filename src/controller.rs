@@ -188,7 +188,20 @@ impl ControllerFile {
                 ));
             }
         }
-        for (i, _) in self.vertices.iter().enumerate() {
+        for (i, v) in self.vertices.iter().enumerate() {
+            // vertex i is the box corner whose bit k selects the upper bound of parameter k
+            let corner: Vec<f64> = self
+                .parameter_bounds
+                .iter()
+                .enumerate()
+                .map(|(k, b)| if (i >> k) & 1 == 1 { b[1] } else { b[0] })
+                .collect();
+            if v.parameters != corner {
+                return Err(Error::invalid(
+                    format!("vertices[{i}].parameters"),
+                    format!("expected the box corner {corner:?}, got {:?}", v.parameters),
+                ));
+            }
             self.vertex_controller(i)?;
         }
         Ok(())
@@ -210,5 +223,20 @@ impl ControllerFile {
         let cc = from_rows(&field("C"), &c.C, nu, nk)?;
         let d = from_rows(&field("D"), &c.D, nu, ny)?;
         StateSpace::new(a, b, cc, d)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn vertices_must_sit_at_the_box_corners() {
+        let mut f = crate::sim::fixture::fixture_controller();
+        assert!(f.validate().is_ok());
+        f.vertices[1].parameters = vec![4000.0];
+        let e = f.validate().unwrap_err().to_string();
+        assert!(
+            e.contains("vertices[1].parameters") && e.contains("corner"),
+            "{e}"
+        );
     }
 }

@@ -140,14 +140,8 @@ impl ScheduledController {
         }
         let [t_lo, t_hi] = f.parameter_bounds[0];
         let mut quads = Vec::new();
-        for (i, want) in [t_lo, t_hi].iter().enumerate() {
-            let v = &f.vertices[i];
-            if v.parameters.len() != 1 || v.parameters[0] != *want {
-                return Err(Error::invalid(
-                    format!("vertices[{i}].parameters"),
-                    format!("expected [{want}], got {:?}", v.parameters),
-                ));
-            }
+        // validate() has checked that vertex 0 sits at t_lo and vertex 1 at t_hi
+        for i in 0..2 {
             let ss = f.vertex_controller(i)?;
             if ss.nu() != 2 || ss.ny() != 1 {
                 return Err(Error::dimension(
