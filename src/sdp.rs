@@ -439,6 +439,8 @@ pub struct SdpSettings {
     pub verbose: bool,
     /// Clarabel chordal decomposition of the PSD cones.
     pub chordal: bool,
+    /// Clarabel's Ruiz equilibration of the problem data (first attempt; see [`Sdp::solve`]).
+    pub equilibrate: bool,
 }
 
 impl Default for SdpSettings {
@@ -450,6 +452,7 @@ impl Default for SdpSettings {
             tol_feas: 1e-8,
             verbose: false,
             chordal: true,
+            equilibrate: true,
         }
     }
 }
@@ -515,6 +518,9 @@ pub struct SdpSolution {
     /// Total number of scalar variables and cone rows.
     pub n_vars: usize,
     pub n_rows: usize,
+    /// Set when this solution comes from the re-solve without equilibration: the first
+    /// attempt's status and iteration count (see [`Sdp::solve`]).
+    pub first_attempt: Option<(SdpStatus, u32)>,
 }
 
 impl SdpSolution {
@@ -610,10 +616,59 @@ impl Sdp {
 
     /// Assemble and solve. `problem` names the SDP in errors.
     ///
+    /// If the first attempt ends in `NumericalError` with Clarabel's Ruiz equilibration on,
+    /// the problem is solved once more without it, and the solution records the first
+    /// attempt ([`SdpSolution::first_attempt`]). Why: on badly scaled data (the `four_state`
+    /// synthesis plant, whose phugoid rows have coefficients ~1e-3 beside ~1e2 elsewhere) the
+    /// equilibrated initial point can fail at iteration 1 although the unequilibrated problem
+    /// solves. If both attempts fail, the error names both.
+    ///
     /// OpenBLAS is switched to one thread first (`openblas_set_num_threads(1)`): it reads
     /// `OPENBLAS_NUM_THREADS` when the library is loaded, before `main` can set it, and a
     /// multi-threaded BLAS changes the rounding from run to run.
     pub fn solve(&self, problem: &str, settings: &SdpSettings) -> Result<SdpSolution> {
+        match self.solve_once(problem, settings) {
+            Err(Error::Solver {
+                status,
+                iterations,
+                primal_residual,
+                dual_residual,
+                ..
+            }) if settings.equilibrate && status == SdpStatus::NumericalError.to_string() => {
+                let plain = SdpSettings {
+                    equilibrate: false,
+                    ..*settings
+                };
+                match self.solve_once(problem, &plain) {
+                    Ok(mut s) => {
+                        s.first_attempt = Some((SdpStatus::NumericalError, iterations));
+                        Ok(s)
+                    }
+                    Err(Error::Solver {
+                        status: st2,
+                        primal_residual: p2,
+                        dual_residual: d2,
+                        iterations: i2,
+                        ..
+                    }) => Err(Error::Solver {
+                        problem: format!(
+                            "{problem} (first with equilibration: {status} after {iterations} \
+                             iterations, primal residual {primal_residual:.3e}, dual residual \
+                             {dual_residual:.3e}; then without equilibration)"
+                        ),
+                        status: st2,
+                        primal_residual: p2,
+                        dual_residual: d2,
+                        iterations: i2,
+                    }),
+                    Err(e) => Err(e),
+                }
+            }
+            other => other,
+        }
+    }
+
+    fn solve_once(&self, problem: &str, settings: &SdpSettings) -> Result<SdpSolution> {
         single_threaded_blas();
         let t0 = Instant::now();
         let n = self.nvars;
@@ -705,6 +760,7 @@ impl Sdp {
             tol_feas: settings.tol_feas,
             verbose: settings.verbose,
             chordal_decomposition_enable: settings.chordal,
+            equilibrate_enable: settings.equilibrate,
             max_threads: 1,
             ..DefaultSettings::default()
         };
@@ -739,6 +795,7 @@ impl Sdp {
             setup_time_s,
             n_vars: n,
             n_rows: m_rows,
+            first_attempt: None,
         })
     }
 }
@@ -826,6 +883,14 @@ mod tests {
         .unwrap();
         sdp.constrain("tI - A", f, Sense::Psd, 0.0);
         let sol = sdp.solve("lambda_max", &SdpSettings::default()).unwrap();
+        assert!((sol.scalar(&t) - 3.0).abs() < 1e-6);
+        assert_eq!(sol.first_attempt, None);
+        // Without equilibration (the fallback route of `solve`) the answer is the same.
+        let plain = SdpSettings {
+            equilibrate: false,
+            ..SdpSettings::default()
+        };
+        let sol = sdp.solve("lambda_max", &plain).unwrap();
         assert!((sol.scalar(&t) - 3.0).abs() < 1e-6);
     }
 

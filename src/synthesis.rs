@@ -209,6 +209,9 @@ pub struct SolveReport {
     pub setup_time_s: f64,
     pub n_vars: usize,
     pub n_rows: usize,
+    /// Set when the first attempt failed and the reported solve is the re-solve without
+    /// equilibration ([`crate::sdp::Sdp::solve`]): that attempt's status and iterations.
+    pub first_attempt: Option<(SdpStatus, u32)>,
 }
 
 impl SolveReport {
@@ -223,8 +226,19 @@ impl SolveReport {
             setup_time_s: s.setup_time_s,
             n_vars: s.n_vars,
             n_rows: s.n_rows,
+            first_attempt: s.first_attempt,
         }
     }
+}
+
+/// The log line of a solve that needed the re-solve without equilibration, if it did.
+fn retry_note(name: &str, s: &SdpSolution) -> Option<String> {
+    s.first_attempt.map(|(st, it)| {
+        format!(
+            "{name}: first attempt {st} after {it} iterations with Clarabel's equilibration; \
+             re-solved without equilibration"
+        )
+    })
 }
 
 /// Result of [`synthesize`] (before certification).
@@ -390,6 +404,9 @@ fn solve_reported(
 ) -> Result<SdpSolution> {
     log(&format!("{name}: {} variables, solving...", sdp.n_vars()));
     let s = sdp.solve(name, &opts.sdp)?;
+    if let Some(note) = retry_note(name, &s) {
+        log(&note);
+    }
     log(&format!(
         "{name}: {} after {} iterations, {:.2} s (primal res {:.1e}, dual res {:.1e})",
         s.status, s.iterations, s.solve_time_s, s.primal_residual, s.dual_residual
@@ -686,6 +703,9 @@ pub fn synthesize(
             let name = format!("vertex {i} controller variables (X, Y fixed)");
             match res {
                 Ok(s) => {
+                    if let Some(note) = retry_note(&name, &s) {
+                        log(&note);
+                    }
                     log(&format!(
                         "{name}: {} after {} iterations, {:.2} s, gamma_{i} = {:.6}",
                         s.status,

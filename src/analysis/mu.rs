@@ -95,6 +95,7 @@ impl Default for MuUpperOptions {
                 tol_feas: 1e-6,
                 verbose: false,
                 chordal: false,
+                equilibrate: true,
             },
         }
     }

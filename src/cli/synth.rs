@@ -531,13 +531,16 @@ mod imp {
             row(
                 &format!("solver: {}", r.problem),
                 format!(
-                    "{} in {} iterations, {:.2} s (setup {:.3} s), res {:.1e}/{:.1e}",
+                    "{} in {} iterations, {:.2} s (setup {:.3} s), res {:.1e}/{:.1e}{}",
                     r.status,
                     r.iterations,
                     r.solve_time_s,
                     r.setup_time_s,
                     r.primal_residual,
-                    r.dual_residual
+                    r.dual_residual,
+                    r.first_attempt.map_or(String::new(), |(st, it)| format!(
+                        " (without equilibration; first attempt {st} after {it} it.)"
+                    ))
                 ),
             );
         }
