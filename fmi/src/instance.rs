@@ -3,7 +3,12 @@
 //! Semantics fixed by SPEC 5 where the standard leaves room:
 //! - a call in a state where the standard does not allow it, a NULL pointer or an unknown
 //!   value reference returns fmi2Error, logs the call, the state and the reason, and changes
-//!   nothing (the instance stays in its state);
+//!   nothing (the instance stays in its state): the request is refused before anything is done;
+//! - a FAILURE of the computation itself (the model cannot be built, a step map or the state
+//!   becomes non-finite, e.g. for a step size of 1e300) returns fmi2Error, is logged, and puts
+//!   the instance into the standard's Error state (section 4.2.4), where only fmi2Get*, the
+//!   FMU-state functions, fmi2SetDebugLogging, fmi2Reset and fmi2FreeInstance are accepted;
+//!   fmi2Reset or fmi2SetFMUstate of a state saved earlier recovers;
 //! - a value outside [min, max] or non-finite returns fmi2Discard, is logged with the variable
 //!   and the value, and is not applied (the other values of the same call are);
 //! - fmi2DoStep accepts a currentCommunicationPoint within 1e-9 max(1, |t|) of the FMU's time
@@ -259,6 +264,17 @@ impl Instance {
         status
     }
 
+    /// A failure of the computation (not a refused request): log it and enter the Error state.
+    fn fail(&mut self, call: &str, reason: &str) -> fmi2Status {
+        let status = self.refuse(
+            fmi2Error,
+            call,
+            &format!("{reason}; the instance enters the Error state (fmi2Reset or fmi2SetFMUstate recovers)"),
+        );
+        self.s.state = State::Error;
+        status
+    }
+
     /// Check that `call` is allowed now; log and return fmi2Error if not.
     pub fn check(&self, call: Call, name: &str) -> Result<(), fmi2Status> {
         if self.logging_on && self.categories[LOG_CALLS] {
@@ -342,7 +358,7 @@ impl Instance {
             return s;
         }
         if let Err(e) = self.ensure_model() {
-            return self.refuse(fmi2Error, "fmi2ExitInitializationMode", &e);
+            return self.fail("fmi2ExitInitializationMode", &e);
         }
         self.s.state = State::StepComplete;
         fmi2OK
@@ -499,7 +515,7 @@ impl Instance {
             .any(|k| self.vars[*k].causality == Causality::Output)
         {
             if let Err(e) = self.compute_outputs() {
-                return self.refuse(fmi2Error, call, &e);
+                return self.fail(call, &e);
             }
         }
         for (o, k) in out.iter_mut().zip(&idx) {
@@ -611,19 +627,15 @@ impl Instance {
             }
         }
         if let Err(e) = self.ensure_model() {
-            return self.refuse(fmi2Error, call, &e);
+            return self.fail(call, &e);
         }
         let temp = self.load_inputs();
         let m = self.model.as_mut().expect("model built");
         if let Err(e) = m.prop.step(&mut self.x, temp, &self.w, h) {
-            return self.refuse(fmi2Error, call, &format!("step failed: {e}"));
+            return self.fail(call, &format!("step failed (not applied): {e}"));
         }
         if self.x.iter().any(|v| !v.is_finite()) {
-            return self.refuse(
-                fmi2Error,
-                call,
-                "the state became non-finite; step not applied",
-            );
+            return self.fail(call, "the state became non-finite; step not applied");
         }
         self.s.x.copy_from_slice(self.x.as_slice());
         self.s.time = t + h;
@@ -640,8 +652,11 @@ impl Instance {
         self.s.clone()
     }
 
-    /// Restore a saved state (validated against this instance).
-    pub fn restore(&mut self, snap: &Snapshot) -> Result<(), String> {
+    /// Whether `snap` can be restored into this instance: same GUID, dimensions, inputs and
+    /// parameters in range (Integers integral, Booleans 0 or 1), a finite stop time, not
+    /// saved in Fatal. fmi2DeSerializeFMUstate checks this too, so that a forged blob with
+    /// a valid checksum is refused when it is read, not later.
+    pub fn validate(&self, snap: &Snapshot) -> Result<(), String> {
         if snap.guid != self.guid {
             return Err(format!(
                 "the state belongs to an FMU with GUID {}, this one is {}",
@@ -663,10 +678,25 @@ impl Instance {
             {
                 return Err(format!("value {x} of '{}' is out of range", v.name));
             }
+            let integral = x.fract() == 0.0;
+            if (v.ty == VarType::Integer && !integral)
+                || (v.ty == VarType::Boolean && *x != 0.0 && *x != 1.0)
+            {
+                return Err(format!("value {x} of '{}' is not a {:?}", v.name, v.ty));
+            }
+        }
+        if snap.stop_time.is_some_and(|t| !t.is_finite()) {
+            return Err("non-finite stop time".into());
         }
         if snap.state == State::Fatal {
             return Err("a state saved in Fatal cannot be restored".into());
         }
+        Ok(())
+    }
+
+    /// Restore a saved state (validated against this instance).
+    pub fn restore(&mut self, snap: &Snapshot) -> Result<(), String> {
+        self.validate(snap)?;
         let params_changed = self
             .vars
             .iter()
@@ -675,5 +705,75 @@ impl Instance {
         self.s = snap.clone();
         self.model_dirty |= params_changed;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use hyperlpv::sim::fixture::fixture_controller;
+
+    fn fixture(tag: &str) -> (Instance, std::path::PathBuf) {
+        let dir =
+            std::env::temp_dir().join(format!("hyperlpv-fmi-unit-{tag}-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let bytes = fixture_controller().to_json().into_bytes();
+        std::fs::write(dir.join(CONTROLLER_FILE), &bytes).unwrap();
+        let g = guid(Variant::ClosedLoop, &bytes);
+        let inst = Instance::new(&g, &dir, Logger::none("t"), false)
+            .map_err(|(_, e)| e)
+            .unwrap();
+        (inst, dir)
+    }
+
+    #[test]
+    fn a_failed_step_enters_error_a_refused_one_does_not() {
+        let (mut i, dir) = fixture("fail");
+        assert_eq!(i.setup_experiment(0.0, None), fmi2OK);
+        assert_eq!(i.enter_initialization_mode(), fmi2OK);
+        assert_eq!(i.exit_initialization_mode(), fmi2OK);
+        assert_eq!(i.do_step(0.0, -1.0), fmi2Error); // refused: nothing changes
+        assert_eq!(i.state(), State::StepComplete);
+        let before = i.snapshot();
+        assert_eq!(i.do_step(0.0, 1e300), fmi2Error); // the step map overflows: a failure
+        assert_eq!(i.state(), State::Error);
+        assert_eq!(i.time(), 0.0, "the failed step was not applied");
+        assert_eq!(i.do_step(0.0, 1e-3), fmi2Error);
+        assert_eq!(i.restore(&before), Ok(()));
+        assert_eq!(i.do_step(0.0, 1e-3), fmi2OK);
+        std::fs::remove_dir_all(dir).unwrap();
+    }
+
+    #[test]
+    fn validate_refuses_forged_content() {
+        let (i, dir) = fixture("validate");
+        let good = i.snapshot();
+        assert_eq!(i.validate(&good), Ok(()));
+        let why = |f: &dyn Fn(&mut Snapshot)| {
+            let mut s = good.clone();
+            f(&mut s);
+            i.validate(&s).unwrap_err()
+        };
+        assert!(why(&|s| s.state = State::Fatal).contains("Fatal"));
+        assert!(why(&|s| {
+            s.x.pop();
+        })
+        .contains("dimensions"));
+        assert!(why(&|s| s.values[0] = 6000.0).contains("out of range"));
+        assert!(why(&|s| s.stop_time = Some(f64::NAN)).contains("stop time"));
+        assert!(why(&|s| s.guid.push('x')).contains("GUID"));
+        let k = i
+            .vars
+            .iter()
+            .position(|v| v.ty == VarType::Integer)
+            .unwrap();
+        assert!(why(&|s| s.values[k] = 0.5).contains("Integer"));
+        let k = i
+            .vars
+            .iter()
+            .position(|v| v.ty == VarType::Boolean)
+            .unwrap();
+        assert!(why(&|s| s.values[k] = 2.0).contains("Boolean"));
+        std::fs::remove_dir_all(dir).unwrap();
     }
 }

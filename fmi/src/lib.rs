@@ -712,7 +712,8 @@ pub unsafe extern "C" fn fmi2SerializeFMUstate(
     })
 }
 
-/// fmi2DeSerializeFMUstate: validates magic, version, length, checksum and GUID, then
+/// fmi2DeSerializeFMUstate: validates magic, version, length, checksum, layout, then the
+/// content against this instance (GUID, dimensions, ranges: [`Instance::validate`]), then
 /// creates a new state in `*FMUstate`.
 ///
 /// # Safety
@@ -740,12 +741,8 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
             Ok(s) => s,
             Err(e) => return inst.refuse(fmi2Error, "fmi2DeSerializeFMUstate", &e),
         };
-        if snap.guid != inst.snapshot().guid {
-            return inst.refuse(
-                fmi2Error,
-                "fmi2DeSerializeFMUstate",
-                &format!("the state belongs to an FMU with GUID {}", snap.guid),
-            );
+        if let Err(e) = inst.validate(&snap) {
+            return inst.refuse(fmi2Error, "fmi2DeSerializeFMUstate", &e);
         }
         *FMUstate = Box::into_raw(Box::new(SavedState {
             magic: STATE_MAGIC,
