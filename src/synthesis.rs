@@ -548,10 +548,8 @@ pub enum SynthesisMethod {
     Joint,
     /// gamma minimization and back-off in the (small) projection form for (X, Y), then the
     /// per-vertex controller variables with (X, Y) fixed (the vertex problems decouple),
-    /// minimizing gamma_i; the disk LMI (affine in the vertex variables once X, Y are fixed)
-    /// is checked in f64 at the solution without it and imposed only where that check fails.
-    /// The joint back-off problem is the fallback where a vertex problem fails or exceeds the
-    /// back-off gamma.
+    /// minimizing gamma_i with the disk; the joint back-off problem is the fallback where a
+    /// vertex problem fails or exceeds the back-off gamma.
     Decoupled,
 }
 
@@ -576,41 +574,6 @@ fn backoff_constraints(
         sdp.constrain(name, l, Sense::Nsd, 0.0);
     }
     Ok(())
-}
-
-/// One vertex problem of the decoupled synthesis (X, Y fixed): `relaxed` (without the disk
-/// LMI) first when given, accepted if the disk LMI of `full` holds at its solution with the
-/// margin (largest eigenvalue <= -margin, evaluated in f64); otherwise `full`. Returns the
-/// solution and the name under which it is reported (which says the route taken).
-fn solve_vertex(
-    i: usize,
-    full: &Sdp,
-    relaxed: Option<&Sdp>,
-    margin: f64,
-    settings: &SdpSettings,
-) -> Result<(SdpSolution, String)> {
-    let base = format!("vertex {i} controller variables (X, Y fixed)");
-    if let Some(relaxed) = relaxed {
-        let disk = format!("disk vertex {i}");
-        let why = match relaxed.solve(&base, settings) {
-            Ok(s) => {
-                let worst = full
-                    .check(&s.x)
-                    .into_iter()
-                    .filter(|(name, _)| *name == disk)
-                    .map(|(_, e)| e)
-                    .fold(f64::NEG_INFINITY, f64::max);
-                if worst <= -margin {
-                    return Ok((s, format!("{base}, disk LMI checked at the solution")));
-                }
-                format!("the disk LMI failed at the relaxed solution, max eigenvalue {worst:.2e}")
-            }
-            Err(e) => format!("the solve without the disk failed: {e}"),
-        };
-        let s = full.solve(&base, settings)?;
-        return Ok((s, format!("{base}, disk LMI imposed ({why})")));
-    }
-    Ok((full.solve(&base, settings)?, base))
 }
 
 /// Polytopic LPV H-infinity synthesis (module docs for the LMIs). `log` receives progress
@@ -689,54 +652,37 @@ pub fn synthesize(
         let yv = crate::sdp::sym(&s2.value(&y));
         // (2b) per-vertex controller variables with X, Y fixed: independent problems,
         // solved on parallel threads (each solve is single-threaded and deterministic).
-        // With X, Y fixed the disk LMI is affine in the vertex variables alone, so each
-        // vertex is first solved WITHOUT it (its 4n x 4n cone dominates Clarabel's KKT
-        // factorization) and the disk LMI is then evaluated in f64 at that solution: if it
-        // holds with the margin, the relaxed optimum is the optimum of the full problem;
-        // otherwise that vertex is re-solved with the disk.
-        let relaxed_opts = SynthesisOptions {
-            disk_radius: None,
-            ..opts.clone()
-        };
         let mut problems = Vec::new();
         for i in 0..nv {
-            let build = |o: &SynthesisOptions| -> Result<(Sdp, VertexVars, MatVar)> {
-                let mut sdp = Sdp::new();
-                let kv = [vertex_vars(p, &mut sdp)];
-                let g = sdp.scalar();
-                sdp.minimize_scalar(&g, 1.0);
-                cov_problem(
-                    p,
-                    &[i],
-                    &kv,
-                    &AffineMat::constant(&xv),
-                    &AffineMat::constant(&yv),
-                    Err(&g),
-                    o,
-                    &mut sdp,
-                )?;
-                Ok((sdp, kv[0], g))
-            };
-            let full = build(opts)?;
-            let relaxed = if opts.disk_radius.is_some() {
-                Some(build(&relaxed_opts)?.0)
-            } else {
-                None
-            };
-            problems.push((full, relaxed));
+            let mut sdp = Sdp::new();
+            let kv = [vertex_vars(p, &mut sdp)];
+            let g = sdp.scalar();
+            sdp.minimize_scalar(&g, 1.0);
+            cov_problem(
+                p,
+                &[i],
+                &kv,
+                &AffineMat::constant(&xv),
+                &AffineMat::constant(&yv),
+                Err(&g),
+                opts,
+                &mut sdp,
+            )?;
+            problems.push((sdp, kv[0], g));
         }
         log(&format!(
             "{nv} vertex problems (controller variables, X and Y fixed): {} variables each, solving...",
-            problems.first().map_or(0, |pr| pr.0 .0.n_vars())
+            problems.first().map_or(0, |pr| pr.0.n_vars())
         ));
         let settings = opts.sdp;
-        let margin = opts.margin;
-        let solved: Vec<Result<(SdpSolution, String)>> = std::thread::scope(|sc| {
+        let solved: Vec<Result<SdpSolution>> = std::thread::scope(|sc| {
             let handles: Vec<_> = problems
                 .iter()
                 .enumerate()
-                .map(|(i, ((full, _, _), relaxed))| {
-                    sc.spawn(move || solve_vertex(i, full, relaxed.as_ref(), margin, &settings))
+                .map(|(i, (sdp, _, _))| {
+                    sc.spawn(move || {
+                        sdp.solve(&format!("vertex {i} controller variables"), &settings)
+                    })
                 })
                 .collect();
             handles
@@ -753,9 +699,10 @@ pub fn synthesize(
         });
         let mut ctrl = Vec::new();
         let mut ok = true;
-        for (i, (res, ((_, k, g), _))) in solved.into_iter().zip(&problems).enumerate() {
+        for (i, (res, (_, k, g))) in solved.into_iter().zip(&problems).enumerate() {
+            let name = format!("vertex {i} controller variables (X, Y fixed)");
             match res {
-                Ok((s, name)) => {
+                Ok(s) => {
                     if let Some(note) = retry_note(&name, &s) {
                         log(&note);
                     }
@@ -784,9 +731,7 @@ pub fn synthesize(
                     }
                 }
                 Err(e) => {
-                    log(&format!(
-                        "vertex {i} controller variables (X, Y fixed): {e}; falling back to the joint problem"
-                    ));
+                    log(&format!("{name}: {e}; falling back to the joint problem"));
                     ok = false;
                 }
             }

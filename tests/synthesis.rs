@@ -154,64 +154,26 @@ fn single_vertex_certificate_equals_hinf_norm() {
     }
 }
 
-/// A lightly damped mode whose frequency moves with the parameter; B2, C2 constant.
-fn moving_mode_plant(th: f64) -> PlantMatrices {
-    let w = 2.0 + th;
-    let mut p = PlantMatrices {
-        a: m(2, 2, &[-0.1, w, -w, -0.1]),
-        b1: m(2, 2, &[0.0, 0.0, 1.0, 0.0]),
-        b2: m(2, 1, &[0.0, 1.0]),
-        c1: m(2, 2, &[1.0, 0.0, 0.0, 0.0]),
-        c2: m(1, 2, &[1.0, 0.0]),
-        d11: DMatrix::zeros(2, 2),
-        d12: m(2, 1, &[0.0, 0.3]),
-        d21: m(1, 2, &[0.0, 0.1]),
-        d22: DMatrix::zeros(1, 1),
-    };
-    p.c1[(1, 1)] = 0.0;
-    p
-}
-
-/// The decoupled vertex problems solve without the disk LMI and check it at the solution; where
-/// it fails they re-solve with it. Both routes must give controllers whose closed loops at
-/// interior parameters lie inside the disk (checked here by eigenvalues, independently).
-#[test]
-fn disk_routes_of_the_vertex_problems() {
-    single_thread();
-    let gp = GeneralizedPlant::new(
-        vec![[0.0, 1.0]],
-        vec![moving_mode_plant(0.0), moving_mode_plant(1.0)],
-    )
-    .unwrap();
-    for (r, route) in [(1e4, "disk LMI checked"), (10.0, "disk LMI imposed")] {
-        let opts = SynthesisOptions {
-            disk_radius: Some(r),
-            ..SynthesisOptions::default()
-        };
-        let s = synthesize(&gp, &opts, &mut |_| {}).unwrap();
-        let vertex_solves: Vec<_> = s
-            .solves
-            .iter()
-            .filter(|x| x.problem.starts_with("vertex"))
-            .collect();
-        assert_eq!(vertex_solves.len(), 2, "{:?}", s.solves);
-        for v in vertex_solves {
-            assert!(v.problem.contains(route), "r = {r}: {}", v.problem);
-        }
-        for k in 0..=10 {
-            let th = k as f64 / 10.0;
-            let cl = closed_loop(&moving_mode_plant(th), &s.controller.at(&[th]).unwrap()).unwrap();
-            for pz in cl.poles() {
-                assert!(pz.norm() <= r * (1.0 + 1e-6), "r = {r}: pole {pz}");
-            }
-        }
-    }
-}
-
 #[test]
 fn two_vertex_design_with_disk_is_certified_and_inside_the_disk() {
     single_thread();
-    let plant_at = moving_mode_plant;
+    // A lightly damped mode whose frequency moves with the parameter; B2, C2 constant.
+    let plant_at = |th: f64| {
+        let w = 2.0 + th;
+        let mut p = PlantMatrices {
+            a: m(2, 2, &[-0.1, w, -w, -0.1]),
+            b1: m(2, 2, &[0.0, 0.0, 1.0, 0.0]),
+            b2: m(2, 1, &[0.0, 1.0]),
+            c1: m(2, 2, &[1.0, 0.0, 0.0, 0.0]),
+            c2: m(1, 2, &[1.0, 0.0]),
+            d11: DMatrix::zeros(2, 2),
+            d12: m(2, 1, &[0.0, 0.3]),
+            d21: m(1, 2, &[0.0, 0.1]),
+            d22: DMatrix::zeros(1, 1),
+        };
+        p.c1[(1, 1)] = 0.0;
+        p
+    };
     let gp = GeneralizedPlant::new(vec![[0.0, 1.0]], vec![plant_at(0.0), plant_at(1.0)]).unwrap();
     let opts = SynthesisOptions {
         disk_radius: Some(50.0),
