@@ -3,10 +3,14 @@
 //! random stable system with the SPEC 4 structure {delta1 I2 real, delta2 I2 real, 1x1
 //! complex, 2x3 full complex performance block} (M is 7 x 8).
 //!
-//! Run: `OPENBLAS_NUM_THREADS=1 CARGO_TARGET_DIR=... cargo bench --bench mu_sweep`.
-//! It prints the sweep times (the two temperatures one after the other, and in two threads),
-//! and writes `target/mu_baseline_input.json` (10 frequencies: M and the upper bound) for
-//! `benches/mu_baseline.py`, which recomputes the same bound with cvxpy.
+//! The same measurements are then made on the real closed loop of the default design at
+//! T = 0 and T = 5000 degF (SPEC 4 structure; M is 7 x 8 there too).
+//!
+//! Run: `OPENBLAS_NUM_THREADS=1 cargo bench --bench mu_sweep [-- loop]` (`loop`: the real
+//! loop only). It prints the sweep times (the two temperatures one after the other, and in
+//! two threads), and writes `target/mu_baseline_input.json` and
+//! `target/mu_loop_baseline_input.json` (10 frequencies each: M and the upper bounds) for
+//! `benches/mu_baseline.py PATH`, which recomputes the same bound with cvxpy.
 
 use std::time::Instant;
 
@@ -14,7 +18,10 @@ use hyperlpv::analysis::{
     default_grid, mu_sweep_ss, mu_upper, Block, BlockStructure, MuSweep, MuSweepOptions,
     MuUpperOptions,
 };
+use hyperlpv::cli::synth::{load_setup, run_design};
+use hyperlpv::controller::ControllerFile;
 use hyperlpv::lti::StateSpace;
+use hyperlpv::study::ScheduledLoop;
 use nalgebra::DMatrix;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -86,19 +93,40 @@ fn report(name: &str, s: &MuSweep) {
     }
 }
 
-fn main() {
-    // SAFETY: set before any solver call, single-threaded at this point.
-    unsafe { std::env::set_var("OPENBLAS_NUM_THREADS", "1") };
-    let s = structure();
-    let grid = default_grid();
-    let systems = [system(1.0), system(0.8)];
-    let opts = MuSweepOptions::default();
-    println!("mu sweep benchmark: M 7x8, structure {{real I2, real I2, complex 1x1, full 2x3}}");
+/// The closed loop of the default design at T = 0 and T = 5000 degF, from the controller
+/// file named by `HYPERLPV_CONTROLLER` (or `target/controller.json`), synthesized here when
+/// neither exists.
+fn real_loop() -> (BlockStructure, [StateSpace; 2]) {
+    let path = std::env::var("HYPERLPV_CONTROLLER").map_or_else(
+        |_| std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("target/controller.json"),
+        std::path::PathBuf::from,
+    );
+    let file = match std::fs::read_to_string(&path) {
+        Ok(text) => ControllerFile::from_json(&text).expect("valid controller file"),
+        Err(_) => {
+            println!("no {}: synthesizing the default design", path.display());
+            let setup = load_setup(None).expect("default design");
+            run_design(&setup, &mut |_| {}).expect("synthesis").file
+        }
+    };
+    let sl = ScheduledLoop::new(file).expect("controller file");
+    let s = sl.rp_structure().expect("structure");
+    let cold = sl.closed_loop_at(&[0.0]).expect("closed loop");
+    let hot = sl.closed_loop_at(&[5000.0]).expect("closed loop");
+    (s, [cold, hot])
+}
 
+/// Time the sweeps of two systems (sequential, one thread each, upper bound only), compare the
+/// sweep's upper bound with a tight cold-start solve at 10 frequencies, and write those 10
+/// matrices for `benches/mu_baseline.py` to `target/<json_name>`.
+fn bench_pair(title: &str, s: &BlockStructure, systems: &[StateSpace; 2], json_name: &str) {
+    let grid = default_grid();
+    let opts = MuSweepOptions::default();
+    println!("{title}");
     let t0 = Instant::now();
     let seq: Vec<MuSweep> = systems
         .iter()
-        .map(|g| mu_sweep_ss(&s, g, &grid, &opts).expect("sweep"))
+        .map(|g| mu_sweep_ss(s, g, &grid, &opts).expect("sweep"))
         .collect();
     let t_seq = t0.elapsed().as_secs_f64();
     println!(
@@ -113,7 +141,7 @@ fn main() {
         let hs: Vec<_> = systems
             .iter()
             .map(|g| {
-                let (s, grid) = (&s, &grid);
+                let grid = &grid;
                 sc.spawn(move || mu_sweep_ss(s, g, grid, &opts).expect("sweep"))
             })
             .collect();
@@ -128,8 +156,8 @@ fn main() {
         ..opts
     };
     let t0 = Instant::now();
-    for g in &systems {
-        mu_sweep_ss(&s, g, &grid, &uopts).expect("sweep");
+    for g in systems {
+        mu_sweep_ss(s, g, &grid, &uopts).expect("sweep");
     }
     println!(
         "upper bound only, sequential: {:.3} s",
@@ -139,9 +167,11 @@ fn main() {
     // Cold-start (no warm start) accuracy reference: a tight tolerance at 10 frequencies.
     let tight = MuUpperOptions {
         rel_tol: 1e-7,
+        gap_tol: 1e-7,
         max_iter: 100,
         ..MuUpperOptions::default()
     };
+    let (nz, nw) = (s.rows(), s.cols());
     let mut rows = Vec::new();
     let mut worst: f64 = 0.0;
     for k in (0..grid.len()).step_by(20) {
@@ -153,13 +183,13 @@ fn main() {
             .find(|p| p.w == w)
             .expect("grid point")
             .upper;
-        let ub_tight = mu_upper(&s, &m, &tight).expect("upper").beta;
+        let ub_tight = mu_upper(s, &m, &tight).expect("upper").beta;
         worst = worst.max((ub_sweep - ub_tight) / ub_tight);
         println!("  w = {w:.4e}: sweep {ub_sweep:.6}, tight {ub_tight:.6}");
         rows.push(serde_json::json!({
             "w": w,
-            "re": (0..7).map(|i| (0..8).map(|j| m[(i, j)].re).collect::<Vec<_>>()).collect::<Vec<_>>(),
-            "im": (0..7).map(|i| (0..8).map(|j| m[(i, j)].im).collect::<Vec<_>>()).collect::<Vec<_>>(),
+            "re": (0..nz).map(|i| (0..nw).map(|j| m[(i, j)].re).collect::<Vec<_>>()).collect::<Vec<_>>(),
+            "im": (0..nz).map(|i| (0..nw).map(|j| m[(i, j)].im).collect::<Vec<_>>()).collect::<Vec<_>>(),
             "upper_sweep": ub_sweep,
             "upper_tight": ub_tight,
         }));
@@ -167,15 +197,50 @@ fn main() {
     println!(
         "sweep upper bound vs tight (rel_tol 1e-7) solve at 10 frequencies: worst relative excess {worst:.2e}"
     );
+    let blocks: Vec<_> = s
+        .blocks()
+        .iter()
+        .map(|b| {
+            let kind = if b.is_real() {
+                "real"
+            } else if b.is_scalar() {
+                "complex"
+            } else {
+                "full"
+            };
+            serde_json::json!([kind, b.rows(), b.cols()])
+        })
+        .collect();
     let out = serde_json::json!({
-        "blocks": [["real", 2, 2], ["real", 2, 2], ["complex", 1, 1], ["full", 2, 3]],
+        "blocks": blocks,
         "points": rows,
         "rust_sweep_seconds_sequential": t_seq,
         "rust_sweep_seconds_two_threads": t_par,
     });
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("target");
     std::fs::create_dir_all(&dir).expect("target dir");
-    let path = dir.join("mu_baseline_input.json");
+    let path = dir.join(json_name);
     std::fs::write(&path, serde_json::to_string_pretty(&out).expect("json")).expect("write");
     println!("wrote {}", path.display());
+}
+
+fn main() {
+    // SAFETY: set before any solver call, single-threaded at this point.
+    unsafe { std::env::set_var("OPENBLAS_NUM_THREADS", "1") };
+    let only_loop = std::env::args().any(|a| a == "loop");
+    if !only_loop {
+        bench_pair(
+            "mu sweep benchmark: random system, M 7x8, structure {real I2, real I2, complex 1x1, full 2x3}",
+            &structure(),
+            &[system(1.0), system(0.8)],
+            "mu_baseline_input.json",
+        );
+    }
+    let (s, loops) = real_loop();
+    bench_pair(
+        "mu sweep benchmark: the default design's closed loop at T = 0 and T = 5000 degF",
+        &s,
+        &loops,
+        "mu_loop_baseline_input.json",
+    );
 }

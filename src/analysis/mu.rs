@@ -70,6 +70,11 @@ pub struct MuUpperOptions {
     /// when its optimum `t` (the predicted relative decrease of `beta^2`) is above
     /// `-rel_tol / 10`.
     pub rel_tol: f64,
+    /// Stop when the verified `beta` is within this relative distance of a checked lower
+    /// bound passed to [`mu_upper_warm`]: since the optimal D-G bound is >= mu >= that lower
+    /// bound, `beta` is then within `gap_tol` of the optimal bound, whatever the iteration
+    /// would still do.
+    pub gap_tol: f64,
     /// Maximum number of SDP steps per frequency.
     pub max_iter: usize,
     /// Lower limit `delta` of the scaled `D~` in one step (`D~_j >= delta I`, with
@@ -85,6 +90,7 @@ impl Default for MuUpperOptions {
     fn default() -> Self {
         MuUpperOptions {
             rel_tol: 1e-4,
+            gap_tol: 1e-4,
             max_iter: 30,
             d_floor: 1e-3,
             g_bound: 1e2,
@@ -496,24 +502,34 @@ fn sdp_step(
 
 /// Mixed mu upper bound of `M` (`n_z x n_w`) for the structure `s` (module docs).
 pub fn mu_upper(s: &BlockStructure, m: &CMatrix, opts: &MuUpperOptions) -> Result<MuUpper> {
-    mu_upper_warm(s, m, None, opts)
+    mu_upper_warm(s, m, None, None, opts)
 }
 
 /// [`mu_upper`] warm-started from a previous result (e.g. the neighbouring frequency): its
-/// scalings `(D, G)` give a verified starting bound at this `M`.
+/// scalings `(D, G)` give a verified starting bound at this `M`. `lower`, a checked lower
+/// bound of mu at this `M` (e.g. from [`super::mu_lower`]), ends the iteration once `beta`
+/// is within `opts.gap_tol` of it.
 pub fn mu_upper_warm(
     s: &BlockStructure,
     m: &CMatrix,
     warm: Option<&MuUpper>,
+    lower: Option<f64>,
     opts: &MuUpperOptions,
 ) -> Result<MuUpper> {
     s.check_matrix("M", m)?;
-    if !(opts.rel_tol > 0.0 && opts.d_floor > 0.0 && opts.d_floor < 1.0 && opts.g_bound > 0.0) {
+    if !(opts.rel_tol > 0.0
+        && opts.gap_tol >= 0.0
+        && opts.d_floor > 0.0
+        && opts.d_floor < 1.0
+        && opts.g_bound > 0.0)
+    {
         return Err(Error::invalid(
             "MuUpperOptions",
-            "need rel_tol > 0, 0 < d_floor < 1, g_bound > 0",
+            "need rel_tol > 0, gap_tol >= 0, 0 < d_floor < 1, g_bound > 0",
         ));
     }
+    let lower = lower.filter(|l| l.is_finite() && *l > 0.0);
+    let near_lower = |beta: f64| lower.is_some_and(|l| beta <= l * (1.0 + opts.gap_tol));
     let n = s.padded_size();
     let mp = s.pad(m);
     let zero = CMatrix::zeros(n, n);
@@ -539,7 +555,7 @@ pub fn mu_upper_warm(
     let mut statuses = Vec::new();
     let mut solves = 0;
     let mut converged = false;
-    if mnorm == 0.0 || best.0 <= 1e-14 * mnorm {
+    if mnorm == 0.0 || best.0 <= 1e-14 * mnorm || near_lower(best.0) {
         converged = true;
     }
     while !converged && solves < opts.max_iter {
@@ -611,7 +627,7 @@ pub fn mu_upper_warm(
                 break;
             }
         }
-        if best.0 <= 1e-14 * mnorm {
+        if best.0 <= 1e-14 * mnorm || near_lower(best.0) {
             converged = true;
         }
     }

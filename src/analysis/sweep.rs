@@ -106,16 +106,18 @@ impl<F: FnMut(f64) -> Result<CMatrix>> Evaluator<'_, F> {
         warm_l: Option<&MuLower>,
     ) -> Result<(MuPoint, MuUpper, Option<MuLower>)> {
         let m = (self.f)(w)?;
-        let u = mu_upper_warm(self.s, &m, warm_u, &self.opts.upper)?;
-        for n in &u.notes {
-            self.notes.push(format!("w = {w:.6e} rad/s: {n}"));
-        }
-        self.solves += u.sdp_solves;
+        // The (cheap) lower bound first: it can end the upper-bound iteration early.
         let l = if self.opts.with_lower {
             Some(mu_lower(self.s, &m, warm_l, &self.opts.lower)?)
         } else {
             None
         };
+        let lv = l.as_ref().map(|l| l.value);
+        let u = mu_upper_warm(self.s, &m, warm_u, lv, &self.opts.upper)?;
+        for n in &u.notes {
+            self.notes.push(format!("w = {w:.6e} rad/s: {n}"));
+        }
+        self.solves += u.sdp_solves;
         Ok((
             MuPoint {
                 w,
