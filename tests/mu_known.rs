@@ -3,8 +3,8 @@
 //! bound; every case also checks `lower <= mu <= upper`.
 
 use hyperlpv::analysis::{
-    mu_lower, mu_sweep_ss, mu_upper, verify_upper, Block, BlockStructure, MuLowerOptions,
-    MuSweepOptions, MuUpperOptions,
+    mu_lower, mu_sweep_ss, mu_upper, mu_upper_warm, verify_upper, Block, BlockStructure,
+    MuLowerOptions, MuSweepOptions, MuUpperOptions,
 };
 use hyperlpv::lti::{CMatrix, StateSpace};
 use nalgebra::{Complex, DMatrix};
@@ -381,4 +381,45 @@ fn bad_input_is_refused_with_named_fields() {
     // the zero matrix has mu = 0
     let u = mu_upper(&s, &CMatrix::zeros(2, 3), &MuUpperOptions::default()).unwrap();
     assert!(u.beta <= 1e-12, "{}", u.beta);
+}
+
+/// The lower-bound stop of the upper bound: with mixed blocks (where the D-G iteration takes
+/// several SDP steps), passing the checked lower bound ends the iteration once beta is within
+/// gap_tol of it, with no more steps than without it, and a verified beta that still agrees
+/// with the full iteration to gap_tol. A "lower bound" above mu only stops the iteration
+/// early: the returned beta is still verified (so still a valid upper bound).
+#[test]
+fn lower_bound_stop_keeps_the_bound_within_gap_tol() {
+    setup();
+    let s =
+        BlockStructure::new(vec![Block::real(2), Block::complex(1), Block::full(2, 2)]).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let opts = MuUpperOptions::default();
+    let mut stopped_early = 0;
+    for _ in 0..20 {
+        let m = rand_c(&mut rng, s.rows(), s.cols());
+        let full = mu_upper(&s, &m, &opts).unwrap();
+        let l = mu_lower(&s, &m, None, &MuLowerOptions::default()).unwrap();
+        let with = mu_upper_warm(&s, &m, None, Some(l.value), &opts).unwrap();
+        assert!(verify_upper(&s, &m, with.beta, &with.d, &with.g).unwrap() <= 0.0);
+        assert!(with.beta >= l.value * (1.0 - 1e-12));
+        assert!(with.sdp_solves <= full.sdp_solves);
+        if with.sdp_solves < full.sdp_solves {
+            stopped_early += 1;
+            assert!(with.beta <= l.value * (1.0 + opts.gap_tol) * (1.0 + 1e-12));
+        }
+        // Both are within gap_tol (plus the full iteration's own rel_tol) of each other.
+        assert!(
+            (with.beta - full.beta).abs() <= (opts.gap_tol + 10.0 * opts.rel_tol) * full.beta,
+            "{} vs {}",
+            with.beta,
+            full.beta
+        );
+        // A wrong (too high) lower bound: immediate stop, still a verified upper bound.
+        let wrong = mu_upper_warm(&s, &m, None, Some(10.0 * full.beta), &opts).unwrap();
+        assert_eq!(wrong.sdp_solves, 0);
+        assert!(verify_upper(&s, &m, wrong.beta, &wrong.d, &wrong.g).unwrap() <= 0.0);
+        assert!(wrong.beta >= full.beta * (1.0 - 1e-9));
+    }
+    assert!(stopped_early > 0, "the stop never triggered");
 }
