@@ -46,18 +46,16 @@ pub fn options(coarse: bool) -> Result<AnalyzeOptions> {
 /// Run the analysis with progress lines on stderr.
 pub fn run_analysis(sl: &ScheduledLoop, opts: &AnalyzeOptions) -> Result<Analysis> {
     let start = std::time::Instant::now();
+    eprintln!(
+        "mu sweeps at {} temperatures ({} frequencies each, plus refinement) ...",
+        opts.temperatures.len(),
+        opts.grid.len()
+    );
     analyze(sl, opts, |done, total, t| {
-        if done < total {
-            eprintln!(
-                "[{done}/{total}] mu sweep at T = {t} degF ({} frequencies) ...",
-                opts.grid.len()
-            );
-        } else {
-            eprintln!(
-                "[{total}/{total}] done in {:.1} s",
-                start.elapsed().as_secs_f64()
-            );
-        }
+        eprintln!(
+            "[{done}/{total}] mu sweep at T = {t} degF done ({:.1} s)",
+            start.elapsed().as_secs_f64()
+        );
     })
 }
 

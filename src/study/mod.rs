@@ -279,7 +279,8 @@ pub struct Analysis {
 /// Structural band for [`structural_mode`] (Hz): the elastic mode lives at 1.97-2.81 Hz.
 pub const STRUCTURAL_BAND_HZ: (f64, f64) = (1.0, 5.0);
 
-/// Run the analysis. `progress` is called with (done, total, temperature) before each sweep.
+/// Run the analysis. `progress` is called with (sweeps done, total, temperature of the sweep
+/// just finished) as the mu sweeps (run in parallel, [`parallel_sweeps`]) finish.
 pub fn analyze(
     sl: &ScheduledLoop,
     opts: &AnalyzeOptions,
@@ -305,9 +306,8 @@ pub fn analyze(
         notes: Vec::new(),
         sweeps: Vec::with_capacity(nt),
     };
-    for (j, &t) in opts.temperatures.iter().enumerate() {
-        progress(j, nt, t);
-        let sw = sl.mu_at(t, &opts.grid, &opts.mu)?;
+    let sweeps = parallel_sweeps(sl, opts, &mut progress)?;
+    for (&t, sw) in opts.temperatures.iter().zip(sweeps) {
         a.mu_upper_peak.push(sw.upper_peak.1);
         a.mu_lower_peak.push(sw.lower_peak.1);
         a.mu_peak_frequency_rad_s.push(sw.upper_peak.0);
@@ -324,8 +324,62 @@ pub fn analyze(
         a.open_loop_mode_hz.push(f);
         a.open_loop_damping.push(z);
     }
-    progress(nt, nt, f64::NAN);
     Ok(a)
+}
+
+/// The mu sweeps of all temperatures, on as many threads as the machine has cores (each
+/// sweep is independent, single-threaded and deterministic, so the results do not depend on
+/// the thread count). `progress(done, total, T)` is called from this thread as each sweep
+/// (at T) finishes.
+fn parallel_sweeps(
+    sl: &ScheduledLoop,
+    opts: &AnalyzeOptions,
+    progress: &mut impl FnMut(usize, usize, f64),
+) -> Result<Vec<MuSweep>> {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    let temps = &opts.temperatures;
+    let nt = temps.len();
+    let workers = std::thread::available_parallelism()
+        .map_or(1, |n| n.get())
+        .min(nt)
+        .max(1);
+    let next = AtomicUsize::new(0);
+    let (tx, rx) = std::sync::mpsc::channel::<(usize, Result<MuSweep>)>();
+    let mut out: Vec<Option<MuSweep>> = vec![None; nt];
+    std::thread::scope(|sc| -> Result<()> {
+        for _ in 0..workers {
+            let (tx, next) = (tx.clone(), &next);
+            sc.spawn(move || loop {
+                let j = next.fetch_add(1, Ordering::Relaxed);
+                if j >= nt {
+                    break;
+                }
+                let r = sl.mu_at(temps[j], &opts.grid, &opts.mu);
+                let failed = r.is_err();
+                if tx.send((j, r)).is_err() || failed {
+                    // Stop taking work after a failure; the receiver reports it.
+                    next.store(nt, Ordering::Relaxed);
+                    break;
+                }
+            });
+        }
+        drop(tx);
+        let mut done = 0;
+        for (j, r) in rx {
+            out[j] = Some(r?);
+            done += 1;
+            progress(done, nt, temps[j]);
+        }
+        Ok(())
+    })?;
+    out.into_iter()
+        .enumerate()
+        .map(|(j, s)| {
+            s.ok_or_else(|| {
+                Error::numerical("analyze", format!("no mu sweep for T = {} degF", temps[j]))
+            })
+        })
+        .collect()
 }
 
 #[cfg(test)]
@@ -434,6 +488,32 @@ mod tests {
             ]
         );
         assert!(sl.plant_at(&[hi + 1.0]).is_err());
+    }
+
+    #[test]
+    fn parallel_sweeps_equal_the_sequential_ones() {
+        // SAFETY: tests set the same value before the first BLAS call.
+        unsafe { std::env::set_var("OPENBLAS_NUM_THREADS", "1") };
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let sl = ScheduledLoop::new(random_file(&mut rng)).unwrap();
+        let opts = AnalyzeOptions {
+            temperatures: vec![0.0, 1700.0, 3300.0, 5000.0],
+            grid: crate::analysis::log_grid(1e-1, 1e2, 12).unwrap(),
+            mu: MuSweepOptions {
+                refine: false,
+                ..MuSweepOptions::default()
+            },
+        };
+        let mut calls = Vec::new();
+        let par = parallel_sweeps(&sl, &opts, &mut |d, n, t| calls.push((d, n, t))).unwrap();
+        for (&t, p) in opts.temperatures.iter().zip(&par) {
+            assert_eq!(*p, sl.mu_at(t, &opts.grid, &opts.mu).unwrap(), "T = {t}");
+        }
+        let done: Vec<usize> = calls.iter().map(|c| c.0).collect();
+        assert_eq!(done, vec![1, 2, 3, 4]);
+        let mut ts: Vec<f64> = calls.iter().map(|c| c.2).collect();
+        ts.sort_by(f64::total_cmp);
+        assert_eq!(ts, opts.temperatures);
     }
 
     #[test]
