@@ -6,7 +6,8 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 need_apt=()
-for pkg in libopenblas-dev libgfortran-12-dev pkg-config fonts-dejavu-core; do
+# valgrind: scripts/memcheck.sh; libclang-dev: bindgen inside fmi-sim (below)
+for pkg in libopenblas-dev libgfortran-12-dev pkg-config fonts-dejavu-core valgrind libclang-dev; do
     dpkg -s "$pkg" >/dev/null 2>&1 || need_apt+=("$pkg")
 done
 if [ ${#need_apt[@]} -gt 0 ]; then
@@ -23,6 +24,18 @@ if [ ! -x .venv/bin/python ] || ! cmp -s requirements.txt .venv/.requirements.tx
     .venv/bin/pip install -q --upgrade pip
     .venv/bin/pip install -q -r requirements.txt
     cp requirements.txt .venv/.requirements.txt
+fi
+
+# fmi-sim, the second, independent FMI host of tests/test_fmi_sim.py (pinned version, its own
+# lock file; a debug build without debug info: it compiles in about half the time of a
+# release build and runs the 10 s scenario in well under a second).
+FMI_SIM_VERSION=0.7.0
+# (its --version prints "fmi-sim X" with a non-zero exit status)
+if ! grep -qx "Error: fmi-sim $FMI_SIM_VERSION" <<<"$(target/tools/bin/fmi-sim --version 2>&1 || true)"; then
+    echo "setup: installing fmi-sim $FMI_SIM_VERSION into target/tools"
+    mkdir -p target/tools
+    CARGO_PROFILE_DEV_DEBUG=0 cargo install --locked --debug --force \
+        --root target/tools fmi-sim --version "$FMI_SIM_VERSION"
 fi
 
 export OPENBLAS_NUM_THREADS=1
