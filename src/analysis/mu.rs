@@ -68,7 +68,9 @@ use crate::sdp::{AffineMat, Lmi, Sdp, SdpSettings, SdpStatus, Sense};
 pub struct MuUpperOptions {
     /// Stop when a step lowers the verified `beta` by less than this relative amount, or
     /// when its optimum `t` (the predicted relative decrease of `beta^2`) is above
-    /// `-rel_tol / 10`.
+    /// `-rel_tol / 10`. Default 1e-5: with 1e-4 the iteration stopped on a single slow step
+    /// 1.2 % above the optimum at one frequency of the benchmark system (the next steps make
+    /// fast progress again); where a lower bound is available, `gap_tol` ends it sooner.
     pub rel_tol: f64,
     /// Stop when the verified `beta` is within this relative distance of a checked lower
     /// bound passed to [`mu_upper_warm`]: since the optimal D-G bound is >= mu >= that lower
@@ -89,7 +91,7 @@ pub struct MuUpperOptions {
 impl Default for MuUpperOptions {
     fn default() -> Self {
         MuUpperOptions {
-            rel_tol: 1e-4,
+            rel_tol: 1e-5,
             gap_tol: 1e-4,
             max_iter: 30,
             d_floor: 1e-3,
