@@ -73,7 +73,7 @@
 
 use std::time::Instant;
 
-use nalgebra::{Complex, DMatrix, DVector};
+use nalgebra::{DMatrix, DVector};
 
 use crate::error::{Error, Result};
 pub use crate::interconnect::{
@@ -992,105 +992,6 @@ pub fn certify(systems: &[StateSpace], opts: &CertifyOptions) -> Result<Certific
     }
 }
 
-/// Largest singular value of a complex matrix.
-fn sigma_max(m: &DMatrix<Complex<f64>>) -> f64 {
-    if m.is_empty() {
-        return 0.0;
-    }
-    m.singular_values().iter().copied().fold(0.0, f64::max)
-}
-
-/// H-infinity norm of a stable system by the Bruinsma-Steinbuch iteration on the
-/// Hamiltonian
-///
-/// ```text
-/// H(g) = [ A + B R^-1 D' C         B R^-1 B'
-///          -C' (I + D R^-1 D') C   -(A + B R^-1 D' C)' ],   R = g^2 I - D'D,
-/// ```
-///
-/// whose imaginary-axis eigenvalues `j w` are the frequencies where `sigma_max(G(jw)) = g`.
-/// Returns `(norm, peak frequency)`; the norm is a lower bound attained at the returned
-/// frequency and exceeds the true value by at most the relative tolerance `rtol`.
-pub fn hinf_norm(sys: &StateSpace, rtol: f64) -> Result<(f64, f64)> {
-    let n = sys.nx();
-    if !sys.is_stable(0.0) {
-        return Err(Error::numerical("hinf_norm", "system is not stable"));
-    }
-    let dval = sigma_max(&sys.d.map(|v| Complex::new(v, 0.0)));
-    let mut lb = dval;
-    let mut wpk = f64::INFINITY;
-    if n == 0 {
-        return Ok((lb, 0.0));
-    }
-    // initial lower bound: the poles' frequencies and a coarse log grid
-    let mut cands: Vec<f64> = vec![0.0];
-    for pz in sys.poles() {
-        cands.push(pz.norm());
-        cands.push(pz.im.abs());
-    }
-    for k in 0..=60 {
-        cands.push(10f64.powf(-4.0 + 9.0 * k as f64 / 60.0));
-    }
-    for &w in &cands {
-        if let Ok(g) = sys.freq_response(w) {
-            let s = sigma_max(&g);
-            if s > lb {
-                lb = s;
-                wpk = w;
-            }
-        }
-    }
-    let m = sys.nu();
-    let eye_m = DMatrix::<f64>::identity(m, m);
-    let eye_p = DMatrix::<f64>::identity(sys.ny(), sys.ny());
-    for _ in 0..100 {
-        let g = lb * (1.0 + 2.0 * rtol);
-        let r = &eye_m * (g * g) - sys.d.transpose() * &sys.d;
-        let ri = r
-            .try_inverse()
-            .ok_or_else(|| Error::numerical("hinf_norm", "R singular"))?;
-        let a1 = &sys.a + &sys.b * &ri * sys.d.transpose() * &sys.c;
-        let mut h = DMatrix::zeros(2 * n, 2 * n);
-        h.view_mut((0, 0), (n, n)).copy_from(&a1);
-        h.view_mut((0, n), (n, n))
-            .copy_from(&(&sys.b * &ri * sys.b.transpose()));
-        h.view_mut((n, 0), (n, n)).copy_from(
-            &(-sys.c.transpose() * (&eye_p + &sys.d * &ri * sys.d.transpose()) * &sys.c),
-        );
-        h.view_mut((n, n), (n, n)).copy_from(&(-a1.transpose()));
-        let hn = h.norm();
-        let mut ws: Vec<f64> = h
-            .complex_eigenvalues()
-            .iter()
-            .filter(|e| e.re.abs() <= 1e-9 * hn.max(1.0) && e.im > 0.0)
-            .map(|e| e.im)
-            .collect();
-        if ws.is_empty() {
-            return Ok((lb, if wpk.is_finite() { wpk } else { 0.0 }));
-        }
-        ws.sort_by(|a, b| a.partial_cmp(b).unwrap_or(std::cmp::Ordering::Equal));
-        let mut mids = Vec::new();
-        if ws.len() == 1 {
-            mids.push(ws[0]);
-        }
-        for k in 0..ws.len().saturating_sub(1) {
-            mids.push((ws[k] * ws[k + 1]).sqrt());
-        }
-        let old = lb;
-        for w in mids {
-            let s = sigma_max(&sys.freq_response(w)?);
-            if s > lb {
-                lb = s;
-                wpk = w;
-            }
-        }
-        if lb <= old {
-            return Ok((lb, wpk));
-        }
-    }
-    Ok((lb, wpk))
-}
-
 /// One point of the frozen-parameter verification grid.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FrozenPoint {
@@ -1219,23 +1120,6 @@ mod tests {
         );
         assert!(c.min_eig_p > 0.0);
         assert!(c.max_eig_lmi[0] < 0.0);
-    }
-
-    #[test]
-    fn hinf_norm_of_resonant_system() {
-        // G = w^2 / (s^2 + 2 z w s + w^2), peak 1/(2 z sqrt(1 - z^2)) at w sqrt(1 - 2 z^2).
-        let (w, z) = (3.0f64, 0.05f64);
-        let sys = StateSpace::new(
-            DMatrix::from_row_slice(2, 2, &[0.0, 1.0, -w * w, -2.0 * z * w]),
-            DMatrix::from_row_slice(2, 1, &[0.0, 1.0]),
-            DMatrix::from_row_slice(1, 2, &[w * w, 0.0]),
-            DMatrix::zeros(1, 1),
-        )
-        .unwrap();
-        let (h, wp) = hinf_norm(&sys, 1e-8).unwrap();
-        let exact = 1.0 / (2.0 * z * (1.0 - z * z).sqrt());
-        assert!((h - exact).abs() < 1e-6 * exact, "{h} vs {exact}");
-        assert!((wp - w * (1.0 - 2.0 * z * z).sqrt()).abs() < 1e-3);
     }
 
     #[test]

@@ -1,12 +1,12 @@
 //! Integration tests of the LPV synthesis and its certificate on small plants.
 #![cfg(feature = "sdp")]
 
-use hyperlpv::lti::StateSpace;
+use hyperlpv::lti::{hinf_norm, StateSpace};
 use hyperlpv::synthesis::{
-    certify, closed_loop, hinf_norm, synthesize, synthesize_and_certify, CertifyOptions,
-    GeneralizedPlant, PlantMatrices, SynthesisMethod, SynthesisOptions,
+    certify, closed_loop, synthesize, synthesize_and_certify, CertifyOptions, GeneralizedPlant,
+    PlantMatrices, SynthesisMethod, SynthesisOptions,
 };
-use nalgebra::{Complex, DMatrix};
+use nalgebra::DMatrix;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -138,7 +138,7 @@ fn single_vertex_certificate_equals_hinf_norm() {
         let sys = random_stable(&mut rng, 4, 2, 2);
         let cert = certify(std::slice::from_ref(&sys), &CertifyOptions::default()).unwrap();
         let sweep = sweep_lower_bound(&sys);
-        let (h, _) = hinf_norm(&sys, 1e-8).unwrap();
+        let h = hinf_norm(&sys, 1e-8).unwrap().value;
         assert!(
             cert.gamma >= sweep,
             "certificate {} below sweep {sweep}",
@@ -190,7 +190,7 @@ fn two_vertex_design_with_disk_is_certified_and_inside_the_disk() {
     for k in 0..=10 {
         let th = k as f64 / 10.0;
         let cl = closed_loop(&plant_at(th), &d.synthesis.controller.at(&[th]).unwrap()).unwrap();
-        let (h, _) = hinf_norm(&cl, 1e-6).unwrap();
+        let h = hinf_norm(&cl, 1e-6).unwrap().value;
         assert!(h <= gc * (1.0 + 1e-6), "theta {th}: {h} > {gc}");
         for pz in cl.poles() {
             assert!(
@@ -199,7 +199,6 @@ fn two_vertex_design_with_disk_is_certified_and_inside_the_disk() {
             );
         }
     }
-    let _ = Complex::new(0.0, 0.0);
     // gamma minimization alone is also available.
     let s = synthesize(&gp, &opts, &mut |_| {}).unwrap();
     assert!((s.gamma_opt - g).abs() < 1e-9 * g);
