@@ -325,6 +325,67 @@ unsafe fn vr_slice<'a>(
     Ok(std::slice::from_raw_parts(vr, nvr))
 }
 
+/// The numeric getters: check pointers, read the values as f64 (the instance's one
+/// representation), and convert them into the caller's array only when the call succeeded.
+///
+/// # Safety
+/// FMI 2.0 contract: `vr` and `value` hold `nvr` elements.
+unsafe fn get_values<T>(
+    c: fmi2Component,
+    call: &str,
+    ty: VarType,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *mut T,
+    convert: impl Fn(f64) -> T,
+) -> fmi2Status {
+    with(c, call, |inst| {
+        let vrs = match vr_slice(inst, call, vr, nvr, value.is_null()) {
+            Ok(v) => v,
+            Err(s) => return s,
+        };
+        let mut tmp = vec![0.0; nvr];
+        let s = inst.get(call, ty, vrs, &mut tmp);
+        if s == fmi2OK && nvr > 0 {
+            let out = std::slice::from_raw_parts_mut(value, nvr);
+            for (o, v) in out.iter_mut().zip(&tmp) {
+                *o = convert(*v);
+            }
+        }
+        s
+    })
+}
+
+/// The numeric setters: check pointers, convert the caller's values to f64 and set them.
+///
+/// # Safety
+/// FMI 2.0 contract: `vr` and `value` hold `nvr` elements.
+unsafe fn set_values<T>(
+    c: fmi2Component,
+    call: &str,
+    ty: VarType,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    value: *const T,
+    convert: impl Fn(&T) -> f64,
+) -> fmi2Status {
+    with(c, call, |inst| {
+        let vrs = match vr_slice(inst, call, vr, nvr, value.is_null()) {
+            Ok(v) => v,
+            Err(s) => return s,
+        };
+        let vals: Vec<f64> = if nvr == 0 {
+            Vec::new()
+        } else {
+            std::slice::from_raw_parts(value, nvr)
+                .iter()
+                .map(convert)
+                .collect()
+        };
+        inst.set(call, ty, vrs, &vals)
+    })
+}
+
 /// fmi2GetReal.
 ///
 /// # Safety
@@ -336,18 +397,7 @@ pub unsafe extern "C" fn fmi2GetReal(
     nvr: usize,
     value: *mut fmi2Real,
 ) -> fmi2Status {
-    with(c, "fmi2GetReal", |inst| {
-        let vrs = match vr_slice(inst, "fmi2GetReal", vr, nvr, value.is_null()) {
-            Ok(v) => v,
-            Err(s) => return s,
-        };
-        let mut tmp = vec![0.0; nvr];
-        let s = inst.get("fmi2GetReal", VarType::Real, vrs, &mut tmp);
-        if s == fmi2OK && nvr > 0 {
-            std::slice::from_raw_parts_mut(value, nvr).copy_from_slice(&tmp);
-        }
-        s
-    })
+    get_values(c, "fmi2GetReal", VarType::Real, vr, nvr, value, |v| v)
 }
 
 /// fmi2GetInteger.
@@ -361,20 +411,8 @@ pub unsafe extern "C" fn fmi2GetInteger(
     nvr: usize,
     value: *mut fmi2Integer,
 ) -> fmi2Status {
-    with(c, "fmi2GetInteger", |inst| {
-        let vrs = match vr_slice(inst, "fmi2GetInteger", vr, nvr, value.is_null()) {
-            Ok(v) => v,
-            Err(s) => return s,
-        };
-        let mut tmp = vec![0.0; nvr];
-        let s = inst.get("fmi2GetInteger", VarType::Integer, vrs, &mut tmp);
-        if s == fmi2OK && nvr > 0 {
-            let out = std::slice::from_raw_parts_mut(value, nvr);
-            for (o, v) in out.iter_mut().zip(&tmp) {
-                *o = *v as fmi2Integer;
-            }
-        }
-        s
+    get_values(c, "fmi2GetInteger", VarType::Integer, vr, nvr, value, |v| {
+        v as fmi2Integer
     })
 }
 
@@ -389,20 +427,12 @@ pub unsafe extern "C" fn fmi2GetBoolean(
     nvr: usize,
     value: *mut fmi2Boolean,
 ) -> fmi2Status {
-    with(c, "fmi2GetBoolean", |inst| {
-        let vrs = match vr_slice(inst, "fmi2GetBoolean", vr, nvr, value.is_null()) {
-            Ok(v) => v,
-            Err(s) => return s,
-        };
-        let mut tmp = vec![0.0; nvr];
-        let s = inst.get("fmi2GetBoolean", VarType::Boolean, vrs, &mut tmp);
-        if s == fmi2OK && nvr > 0 {
-            let out = std::slice::from_raw_parts_mut(value, nvr);
-            for (o, v) in out.iter_mut().zip(&tmp) {
-                *o = if *v != 0.0 { fmi2True } else { fmi2False };
-            }
+    get_values(c, "fmi2GetBoolean", VarType::Boolean, vr, nvr, value, |v| {
+        if v != 0.0 {
+            fmi2True
+        } else {
+            fmi2False
         }
-        s
     })
 }
 
@@ -444,18 +474,7 @@ pub unsafe extern "C" fn fmi2SetReal(
     nvr: usize,
     value: *const fmi2Real,
 ) -> fmi2Status {
-    with(c, "fmi2SetReal", |inst| {
-        let vrs = match vr_slice(inst, "fmi2SetReal", vr, nvr, value.is_null()) {
-            Ok(v) => v,
-            Err(s) => return s,
-        };
-        let vals: Vec<f64> = if nvr == 0 {
-            Vec::new()
-        } else {
-            std::slice::from_raw_parts(value, nvr).to_vec()
-        };
-        inst.set("fmi2SetReal", VarType::Real, vrs, &vals)
-    })
+    set_values(c, "fmi2SetReal", VarType::Real, vr, nvr, value, |v| *v)
 }
 
 /// fmi2SetInteger.
@@ -469,20 +488,8 @@ pub unsafe extern "C" fn fmi2SetInteger(
     nvr: usize,
     value: *const fmi2Integer,
 ) -> fmi2Status {
-    with(c, "fmi2SetInteger", |inst| {
-        let vrs = match vr_slice(inst, "fmi2SetInteger", vr, nvr, value.is_null()) {
-            Ok(v) => v,
-            Err(s) => return s,
-        };
-        let vals: Vec<f64> = if nvr == 0 {
-            Vec::new()
-        } else {
-            std::slice::from_raw_parts(value, nvr)
-                .iter()
-                .map(|v| *v as f64)
-                .collect()
-        };
-        inst.set("fmi2SetInteger", VarType::Integer, vrs, &vals)
+    set_values(c, "fmi2SetInteger", VarType::Integer, vr, nvr, value, |v| {
+        *v as f64
     })
 }
 
@@ -497,20 +504,12 @@ pub unsafe extern "C" fn fmi2SetBoolean(
     nvr: usize,
     value: *const fmi2Boolean,
 ) -> fmi2Status {
-    with(c, "fmi2SetBoolean", |inst| {
-        let vrs = match vr_slice(inst, "fmi2SetBoolean", vr, nvr, value.is_null()) {
-            Ok(v) => v,
-            Err(s) => return s,
-        };
-        let vals: Vec<f64> = if nvr == 0 {
-            Vec::new()
+    set_values(c, "fmi2SetBoolean", VarType::Boolean, vr, nvr, value, |v| {
+        if *v != fmi2False {
+            1.0
         } else {
-            std::slice::from_raw_parts(value, nvr)
-                .iter()
-                .map(|v| if *v != fmi2False { 1.0 } else { 0.0 })
-                .collect()
-        };
-        inst.set("fmi2SetBoolean", VarType::Boolean, vrs, &vals)
+            0.0
+        }
     })
 }
 
