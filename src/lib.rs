@@ -18,7 +18,7 @@ pub mod model;
 pub use error::{Error, Result};
 #[cfg(feature = "sdp")]
 pub mod analysis;
-#[cfg(all(feature = "sdp", feature = "report"))]
+#[cfg(feature = "cli")]
 pub mod cli;
 pub mod controller;
 pub mod interconnect;

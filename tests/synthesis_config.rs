@@ -1,5 +1,5 @@
 //! `hyperlpv synth` design-file refusals (no solver runs).
-#![cfg(feature = "sdp")]
+#![cfg(feature = "cli")]
 
 use hyperlpv::cli::synth::DesignConfig;
 

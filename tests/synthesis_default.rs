@@ -1,6 +1,6 @@
 //! The default design end to end: synthesis, certificate, verification, controller file,
 //! reproducibility and the atomic write.
-#![cfg(feature = "sdp")]
+#![cfg(feature = "cli")]
 
 use std::path::PathBuf;
 use std::process::Command;

@@ -4,7 +4,7 @@
 //! minimization stops with NumericalError at iteration 1; the same problem without
 //! equilibration converges. `Sdp::solve` now re-solves without equilibration after a
 //! NumericalError and records the first attempt, which the synthesis log and summary show.
-#![cfg(feature = "sdp")]
+#![cfg(feature = "cli")]
 
 use hyperlpv::cli::synth::{run_design, DesignConfig};
 use hyperlpv::sdp::SdpStatus;
