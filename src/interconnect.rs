@@ -114,25 +114,23 @@ pub fn box_corner(bounds: &[[f64; 2]], index: usize) -> Vec<f64> {
         .collect()
 }
 
-/// Multilinear (box) interpolation weights of the 2^n corners at `theta` (clamped to the box).
-pub fn box_weights(bounds: &[[f64; 2]], theta: &[f64]) -> Vec<f64> {
-    let nv = 1usize << bounds.len();
-    (0..nv)
-        .map(|v| {
-            bounds
-                .iter()
-                .enumerate()
-                .map(|(k, b)| {
-                    let s = ((theta[k] - b[0]) / (b[1] - b[0])).clamp(0.0, 1.0);
-                    if (v >> k) & 1 == 1 {
-                        s
-                    } else {
-                        1.0 - s
-                    }
-                })
-                .product()
-        })
-        .collect()
+/// Multilinear (box) interpolation weights of the 2^n corners at `theta`; a `theta` of the
+/// wrong length, non-finite or outside the box is refused, naming the parameter index.
+pub fn box_weights(bounds: &[[f64; 2]], theta: &[f64]) -> Result<Vec<f64>> {
+    if theta.len() != bounds.len() {
+        return Err(Error::dimension("theta", bounds.len(), theta.len()));
+    }
+    let mut s = Vec::with_capacity(bounds.len());
+    for (k, (b, &t)) in bounds.iter().zip(theta).enumerate() {
+        if !(t.is_finite() && t >= b[0] && t <= b[1]) {
+            return Err(Error::invalid(
+                format!("theta[{k}]"),
+                format!("{t} outside the box [{}, {}]", b[0], b[1]),
+            ));
+        }
+        s.push((t - b[0]) / (b[1] - b[0]));
+    }
+    Ok(crate::lpv::multilinear_weights(&s))
 }
 
 fn check_box(bounds: &[[f64; 2]]) -> Result<()> {

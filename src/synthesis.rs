@@ -95,12 +95,9 @@ impl LpvController {
     pub fn order(&self) -> usize {
         self.vertices[0].nx()
     }
-    /// The frozen controller `K(theta)` (theta clamped to the box).
+    /// The frozen controller `K(theta)`; theta outside the box is refused.
     pub fn at(&self, theta: &[f64]) -> Result<StateSpace> {
-        if theta.len() != self.bounds.len() {
-            return Err(Error::dimension("theta", self.bounds.len(), theta.len()));
-        }
-        let w = box_weights(&self.bounds, theta);
+        let w = box_weights(&self.bounds, theta)?;
         let k0 = &self.vertices[0];
         let mut a = DMatrix::zeros(k0.nx(), k0.nx());
         let mut b = DMatrix::zeros(k0.nx(), k0.nu());
@@ -1159,8 +1156,11 @@ mod tests {
     #[test]
     fn box_weights_are_multilinear() {
         let b = [[0.0, 10.0], [1.0, 3.0]];
-        let w = box_weights(&b, &[2.5, 2.0]);
+        let w = box_weights(&b, &[2.5, 2.0]).unwrap();
         assert_eq!(box_corner(&b, 3), vec![10.0, 3.0]);
+        assert!(box_weights(&b, &[10.5, 2.0]).is_err());
+        assert!(box_weights(&b, &[f64::NAN, 2.0]).is_err());
+        assert!(box_weights(&b, &[1.0]).is_err());
         let expect = [0.75 * 0.5, 0.25 * 0.5, 0.75 * 0.5, 0.25 * 0.5];
         for (a, e) in w.iter().zip(expect) {
             assert!((a - e).abs() < 1e-15);

@@ -145,15 +145,22 @@ impl ParameterBox {
                 }
             })
             .collect();
-        Ok((0..1usize << self.len())
-            .map(|j| {
-                s.iter()
-                    .enumerate()
-                    .map(|(k, &sk)| if j >> k & 1 == 1 { sk } else { 1.0 - sk })
-                    .product()
-            })
-            .collect())
+        Ok(multilinear_weights(&s))
     }
+}
+
+/// Multilinear weights of the `2^n` corners of the unit box at normalized coordinates `s`
+/// (`s_k` in [0, 1]): corner `j` gets `prod_k (s_k if bit k of j is set else 1 - s_k)`.
+/// The one implementation behind every vertex interpolation (model, synthesis, analysis).
+pub fn multilinear_weights(s: &[f64]) -> Vec<f64> {
+    (0..1usize << s.len())
+        .map(|j| {
+            s.iter()
+                .enumerate()
+                .map(|(k, &sk)| if j >> k & 1 == 1 { sk } else { 1.0 - sk })
+                .product()
+        })
+        .collect()
 }
 
 /// Which matrix of an affine system, for dependence queries and messages.
