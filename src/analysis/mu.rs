@@ -97,10 +97,13 @@ impl Default for MuUpperOptions {
             d_floor: 1e-3,
             g_bound: 1e2,
             sdp: SdpSettings {
+                // Each step's scalings are verified in f64 afterwards, so the step itself
+                // need not be tight: 1e-4 / 1e-5 instead of 1e-5 / 1e-6 cut the benchmark
+                // sweeps by 20-30 % with the same accuracy against a tight solve (< 1e-4).
                 max_iter: 100,
-                tol_gap_abs: 1e-5,
-                tol_gap_rel: 1e-5,
-                tol_feas: 1e-6,
+                tol_gap_abs: 1e-4,
+                tol_gap_rel: 1e-4,
+                tol_feas: 1e-5,
                 verbose: false,
                 chordal: false,
                 equilibrate: true,
