@@ -618,10 +618,10 @@ impl Sdp {
     ///
     /// If the first attempt ends in `NumericalError` with Clarabel's Ruiz equilibration on,
     /// the problem is solved once more without it, and the solution records the first
-    /// attempt ([`SdpSolution::first_attempt`]). Why: on badly scaled data (the `four_state`
-    /// synthesis plant, whose phugoid rows have coefficients ~1e-3 beside ~1e2 elsewhere) the
-    /// equilibrated initial point can fail at iteration 1 although the unequilibrated problem
-    /// solves. If both attempts fail, the error names both.
+    /// attempt ([`SdpSolution::first_attempt`]). Why: the gamma minimization of the
+    /// `four_state` synthesis plant stops with NumericalError at iteration 1 under Clarabel
+    /// 0.11.1's equilibration, and converges without it (how the equilibration goes wrong
+    /// there was not traced further). If both attempts fail, the error names both.
     ///
     /// OpenBLAS is switched to one thread first (`openblas_set_num_threads(1)`): it reads
     /// `OPENBLAS_NUM_THREADS` when the library is loaded, before `main` can set it, and a
