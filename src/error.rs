@@ -25,7 +25,7 @@ pub enum Error {
     #[error("SDP solver status {status} in {problem} (primal residual {primal_residual:.3e}, dual residual {dual_residual:.3e}, iterations {iterations})")]
     Solver {
         problem: String,
-        status: String,
+        status: crate::sdp::SdpStatus,
         primal_residual: f64,
         dual_residual: f64,
         iterations: u32,

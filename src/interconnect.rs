@@ -33,6 +33,7 @@
 use nalgebra::{DMatrix, DVector};
 
 use crate::error::{check_finite, Error, Result};
+use crate::lti::linalg::{hcat, max_abs, vcat};
 use crate::lti::{state_scaling, StateSpace};
 use crate::model::{HypersonicModel, RigidModel};
 
@@ -146,11 +147,6 @@ fn check_box(bounds: &[[f64; 2]]) -> Result<()> {
         }
     }
     Ok(())
-}
-
-/// Largest absolute entry (0 for an empty matrix).
-pub fn max_abs(m: &DMatrix<f64>) -> f64 {
-    m.iter().fold(0.0f64, |a, v| a.max(v.abs()))
 }
 
 impl GeneralizedPlant {
@@ -518,8 +514,8 @@ impl SynthesisPlant {
         let mid = assemble(design, &b, 0.5 * (bounds[0][0] + bounds[0][1]))?;
         let sys = StateSpace::new(
             mid.a.clone(),
-            concat_cols(&mid.b1, &mid.b2),
-            concat_rows(&mid.c1, &mid.c2),
+            hcat(&mid.b1, &mid.b2),
+            vcat(&mid.c1, &mid.c2),
             DMatrix::zeros(mid.c1.nrows() + mid.c2.nrows(), mid.b1.ncols() + 1),
         )?;
         let (_, scaling) = state_scaling(&sys);
@@ -540,20 +536,6 @@ impl SynthesisPlant {
             &self.scaling,
         ))
     }
-}
-
-fn concat_cols(a: &DMatrix<f64>, b: &DMatrix<f64>) -> DMatrix<f64> {
-    let mut m = DMatrix::zeros(a.nrows(), a.ncols() + b.ncols());
-    m.view_mut((0, 0), a.shape()).copy_from(a);
-    m.view_mut((0, a.ncols()), b.shape()).copy_from(b);
-    m
-}
-
-fn concat_rows(a: &DMatrix<f64>, b: &DMatrix<f64>) -> DMatrix<f64> {
-    let mut m = DMatrix::zeros(a.nrows() + b.nrows(), a.ncols());
-    m.view_mut((0, 0), a.shape()).copy_from(a);
-    m.view_mut((a.nrows(), 0), b.shape()).copy_from(b);
-    m
 }
 
 #[cfg(test)]

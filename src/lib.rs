@@ -24,7 +24,6 @@ pub mod controller;
 pub mod interconnect;
 #[cfg(all(feature = "sdp", feature = "report"))]
 pub mod report;
-#[cfg(feature = "sdp")]
 pub mod sdp;
 pub mod sim;
 #[cfg(feature = "sdp")]

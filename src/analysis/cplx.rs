@@ -2,6 +2,7 @@
 
 use nalgebra::{Complex, DMatrix, DVector};
 
+use crate::lti::linalg::{eig_range, sym};
 use crate::lti::CMatrix;
 
 pub(crate) type C64 = Complex<f64>;
@@ -29,35 +30,27 @@ pub(crate) fn embed(x: &CMatrix) -> DMatrix<f64> {
     out
 }
 
-/// Symmetric part of a real matrix.
-fn symm(m: &DMatrix<f64>) -> DMatrix<f64> {
-    (m + m.transpose()) * 0.5
-}
-
 /// Largest eigenvalue of a Hermitian matrix (through its real embedding).
 pub(crate) fn herm_max_eig(h: &CMatrix) -> f64 {
-    let e = symm(&embed(h)).symmetric_eigenvalues();
-    e.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+    eig_range(&embed(h)).1
 }
 
 /// Smallest eigenvalue of a Hermitian matrix (through its real embedding).
 pub(crate) fn herm_min_eig(h: &CMatrix) -> f64 {
-    let e = symm(&embed(h)).symmetric_eigenvalues();
-    e.iter().copied().fold(f64::INFINITY, f64::min)
+    eig_range(&embed(h)).0
 }
 
 /// Largest generalized eigenvalue of the Hermitian pencil `(A, D)`, `D > 0`: the least
 /// `lambda` with `A <= lambda D`. `None` when `D` is not numerically positive definite.
 pub(crate) fn gen_eig_max(a: &CMatrix, d: &CMatrix) -> Option<f64> {
-    let de = symm(&embed(d));
+    let de = sym(&embed(d));
     let ch = de.cholesky()?;
     let l = ch.l();
-    let ae = symm(&embed(a));
+    let ae = sym(&embed(a));
     // L^-1 A L^-T
     let x = l.solve_lower_triangular(&ae)?;
     let y = l.solve_lower_triangular(&x.transpose())?;
-    let e = symm(&y).symmetric_eigenvalues();
-    let v = e.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let v = eig_range(&y).1;
     v.is_finite().then_some(v)
 }
 

@@ -132,7 +132,7 @@ fn balance_once(sys: &StateSpace) -> Result<(StateSpace, DVector<f64>)> {
 /// `L` with `W = L L^T` for a symmetric PSD `W`: Cholesky, or a clamped eigen-factor when
 /// Cholesky fails on a numerically semidefinite W.
 fn psd_factor(w: &DMatrix<f64>) -> Result<DMatrix<f64>> {
-    let sym = (w + w.transpose()) * 0.5;
+    let sym = super::linalg::sym(w);
     if let Some(ch) = sym.clone().cholesky() {
         return Ok(ch.l());
     }

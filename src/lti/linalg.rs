@@ -1,5 +1,7 @@
-//! Small dense linear-algebra helpers shared by the LTI routines: fallible wrappers
-//! around nalgebra decompositions (which panic or loop on bad input) and conversions.
+//! Small dense linear-algebra helpers, the one copy for the crate: fallible wrappers around
+//! nalgebra decompositions (which panic or loop on bad input) and conversions (crate-internal),
+//! and the public dense helpers used by synthesis, analysis and the simulation core (symmetric
+//! part, symmetric eigenvalues and their range, null space, largest entry, concatenation).
 
 use nalgebra::{Complex, DMatrix};
 
@@ -98,4 +100,79 @@ pub(crate) fn rcond_svd(m: &DMatrix<f64>, routine: &str) -> Result<f64> {
 pub(crate) fn rel_diff_c(a: &CMatrix, b: &CMatrix) -> f64 {
     let den = a.norm().max(b.norm()).max(1e-300);
     (a - b).norm() / den
+}
+
+/// Symmetric part `(M + M')/2`.
+pub fn sym(m: &DMatrix<f64>) -> DMatrix<f64> {
+    (m + m.transpose()) * 0.5
+}
+
+/// Eigenvalues of the symmetric part of `m` (nalgebra's order).
+pub fn eigenvalues_sym(m: &DMatrix<f64>) -> nalgebra::DVector<f64> {
+    sym(m).symmetric_eigenvalues()
+}
+
+/// Smallest and largest eigenvalue of the symmetric part of `m`.
+pub fn eig_range(m: &DMatrix<f64>) -> (f64, f64) {
+    let e = eigenvalues_sym(m);
+    let lo = e.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = e.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    (lo, hi)
+}
+
+/// Orthonormal basis of the null space of `m` (columns), from the eigenvectors of `m' m`
+/// (eigenvalues at most `1e-12` times the largest), each column signed so that its largest
+/// entry is positive (deterministic).
+pub fn null_space(m: &DMatrix<f64>) -> DMatrix<f64> {
+    let k = m.ncols();
+    let g = sym(&(m.transpose() * m));
+    let e = g.symmetric_eigen();
+    let top = e
+        .eigenvalues
+        .iter()
+        .copied()
+        .fold(0.0, f64::max)
+        .max(1e-300);
+    let mut idx: Vec<usize> = (0..k)
+        .filter(|&i| e.eigenvalues[i] <= 1e-12 * top)
+        .collect();
+    idx.sort_unstable();
+    let mut out = DMatrix::zeros(k, idx.len());
+    for (c, &i) in idx.iter().enumerate() {
+        let mut v = e.eigenvectors.column(i).clone_owned();
+        // deterministic sign: largest entry positive
+        let (mut best, mut bv) = (0usize, 0.0f64);
+        for (r, x) in v.iter().enumerate() {
+            if x.abs() > bv.abs() + 1e-14 {
+                best = r;
+                bv = *x;
+            }
+        }
+        if v[best] < 0.0 {
+            v = -v;
+        }
+        out.set_column(c, &v);
+    }
+    out
+}
+
+/// Largest absolute entry (0 for an empty matrix).
+pub fn max_abs(m: &DMatrix<f64>) -> f64 {
+    m.iter().fold(0.0f64, |a, v| a.max(v.abs()))
+}
+
+/// `[a, b]` (same number of rows).
+pub fn hcat(a: &DMatrix<f64>, b: &DMatrix<f64>) -> DMatrix<f64> {
+    let mut m = DMatrix::zeros(a.nrows(), a.ncols() + b.ncols());
+    m.view_mut((0, 0), a.shape()).copy_from(a);
+    m.view_mut((0, a.ncols()), b.shape()).copy_from(b);
+    m
+}
+
+/// `[a; b]` (same number of columns).
+pub fn vcat(a: &DMatrix<f64>, b: &DMatrix<f64>) -> DMatrix<f64> {
+    let mut m = DMatrix::zeros(a.nrows() + b.nrows(), a.ncols());
+    m.view_mut((0, 0), a.shape()).copy_from(a);
+    m.view_mut((a.nrows(), 0), b.shape()).copy_from(b);
+    m
 }

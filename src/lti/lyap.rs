@@ -33,7 +33,7 @@ pub fn lyap(a: &DMatrix<f64>, q: &DMatrix<f64>) -> Result<DMatrix<f64>> {
         let c: CMatrix = &uh * to_complex(rhs) * &u;
         let y = solve_triangular_sylvester(&t, &c, scale)?;
         let x = (&u * y * &uh).map(|z| z.re);
-        Ok((&x + x.transpose()) * 0.5)
+        Ok(super::linalg::sym(&x))
     };
     let symmetric = (q - q.transpose()).norm() <= 1e-14 * q.norm();
     let mut x = if symmetric {

@@ -3,7 +3,7 @@
 pub mod balance;
 pub mod expm;
 pub mod hinf;
-mod linalg;
+pub mod linalg;
 pub mod lyap;
 pub mod modes;
 pub mod ops;

@@ -181,11 +181,7 @@ fn similarity(m: &DMatrix<f64>, d: &[f64]) -> DMatrix<f64> {
 
 /// Logarithmic 2-norm: the largest eigenvalue of (Z + Z') / 2.
 fn log_norm(z: &DMatrix<f64>) -> f64 {
-    let s = (z + z.transpose()) * 0.5;
-    s.symmetric_eigenvalues()
-        .iter()
-        .cloned()
-        .fold(f64::NEG_INFINITY, f64::max)
+    crate::lti::linalg::eig_range(z).1
 }
 
 impl ZohPropagator {

@@ -8,13 +8,13 @@
 
 pub mod trajectory;
 
-use nalgebra::DMatrix;
 use serde::Serialize;
 
 use crate::analysis::{mu_sweep_ss, Block, BlockStructure, MuSweep, MuSweepOptions};
 use crate::controller::{from_rows, ControllerFile};
 use crate::error::{Error, Result};
 use crate::lpv::ParameterBox;
+use crate::lti::linalg::{hcat as stack_h, vcat as stack_v};
 use crate::lti::{hinf_norm, modes::modes, ops, StateSpace, HINF_RTOL};
 
 /// A controller file opened for analysis: vertex plants and controllers as systems.
@@ -208,20 +208,6 @@ pub fn structural_mode(sys: &StateSpace, f_lo: f64, f_hi: f64) -> Result<Option<
         .map(|m| (m.freq_hz, m.zeta)))
 }
 
-fn stack_h(a: &DMatrix<f64>, b: &DMatrix<f64>) -> DMatrix<f64> {
-    let mut m = DMatrix::zeros(a.nrows(), a.ncols() + b.ncols());
-    m.view_mut((0, 0), a.shape()).copy_from(a);
-    m.view_mut((0, a.ncols()), b.shape()).copy_from(b);
-    m
-}
-
-fn stack_v(a: &DMatrix<f64>, b: &DMatrix<f64>) -> DMatrix<f64> {
-    let mut m = DMatrix::zeros(a.nrows() + b.nrows(), a.ncols());
-    m.view_mut((0, 0), a.shape()).copy_from(a);
-    m.view_mut((a.nrows(), 0), b.shape()).copy_from(b);
-    m
-}
-
 /// What `analyze` computes.
 #[derive(Debug, Clone)]
 pub struct AnalyzeOptions {
@@ -386,6 +372,7 @@ fn parallel_sweeps(
 mod tests {
     use super::*;
     use crate::controller::{to_rows, ControllerMatrices, GeneralizedPlantMatrices, Vertex};
+    use nalgebra::DMatrix;
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 

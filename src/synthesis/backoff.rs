@@ -1,0 +1,201 @@
+//! Step 2: the back-off. gamma is fixed at `(1 + eps) gamma_opt` and `t` maximized with
+//! `[X I; I Y] >= t I`, `X, Y <= kappa I`. [`SynthesisMethod::Decoupled`] solves it in the
+//! projection form for `(X, Y)` and then one controller-variable problem per vertex with
+//! `(X, Y)` fixed (on parallel threads); [`SynthesisMethod::Joint`], and the decoupled route
+//! when a vertex problem fails or exceeds the back-off gamma, solve it in the change of
+//! variables, all vertices jointly.
+
+use nalgebra::DMatrix;
+
+use super::lmis::{backoff_constraints, cov_problem, form_lmis, form_vars, vertex_vars, LmiForm};
+use super::report::{retry_note, solve_reported, SolveReport};
+use super::{SynthesisMethod, SynthesisOptions};
+use crate::error::{Error, Result};
+use crate::interconnect::GeneralizedPlant;
+use crate::lti::linalg::sym;
+use crate::sdp::{AffineMat, Sdp, SdpSolution};
+
+/// The change-of-variables values `(A^, B^, C^, D^)` at one vertex.
+#[derive(Debug, Clone)]
+pub struct VertexValues {
+    pub ah: DMatrix<f64>,
+    pub bh: DMatrix<f64>,
+    pub ch: DMatrix<f64>,
+    pub dh: DMatrix<f64>,
+}
+
+/// Step 2's result.
+#[derive(Debug, Clone)]
+pub struct Backoff {
+    /// The gamma the back-off was solved at, `(1 + eps) gamma_opt` (synthesis bound).
+    pub gamma: f64,
+    /// The achieved `t`.
+    pub t: f64,
+    pub x: DMatrix<f64>,
+    pub y: DMatrix<f64>,
+    /// Per vertex, in box-corner order.
+    pub vertices: Vec<VertexValues>,
+    /// The solves, in order.
+    pub solves: Vec<SolveReport>,
+}
+
+/// The back-off at `gamma` (module docs).
+pub fn backoff(
+    p: &GeneralizedPlant,
+    gamma: f64,
+    opts: &SynthesisOptions,
+    log: &mut dyn FnMut(&str),
+) -> Result<Backoff> {
+    let mut solves = Vec::new();
+    if opts.method == SynthesisMethod::Decoupled {
+        let proj = backoff_sdp(p, LmiForm::Projection, gamma, opts, log)?;
+        solves.extend(proj.solves);
+        if let Some(vertices) = vertex_problems(p, &proj.x, &proj.y, gamma, opts, log, &mut solves)?
+        {
+            return Ok(Backoff {
+                vertices,
+                solves,
+                ..proj
+            });
+        }
+    }
+    let mut joint = backoff_sdp(p, LmiForm::ChangeOfVariables, gamma, opts, log)?;
+    solves.append(&mut joint.solves);
+    Ok(Backoff { solves, ..joint })
+}
+
+/// The back-off SDP in `form` (vertex values only in the change-of-variables form).
+fn backoff_sdp(
+    p: &GeneralizedPlant,
+    form: LmiForm,
+    gamma: f64,
+    opts: &SynthesisOptions,
+    log: &mut dyn FnMut(&str),
+) -> Result<Backoff> {
+    let mut sdp = Sdp::new();
+    let v = form_vars(p, form, &mut sdp);
+    let t = sdp.scalar();
+    sdp.minimize_scalar(&t, -1.0);
+    form_lmis(p, form, &v, Ok(gamma), opts, &mut sdp)?;
+    backoff_constraints(&mut sdp, p.nx(), &v.x, &v.y, &t, opts.kappa)?;
+    let name = format!("back-off ({})", form.name());
+    let s = solve_reported(&sdp, &name, opts, log)?;
+    let vertices = v
+        .vertices
+        .iter()
+        .map(|k| VertexValues {
+            ah: s.value(&k.ah),
+            bh: s.value(&k.bh),
+            ch: s.value(&k.ch),
+            dh: s.value(&k.dh),
+        })
+        .collect();
+    Ok(Backoff {
+        gamma,
+        t: s.scalar(&t),
+        x: sym(&s.value(&v.x)),
+        y: sym(&s.value(&v.y)),
+        vertices,
+        solves: vec![SolveReport::from(&name, &s)],
+    })
+}
+
+/// The per-vertex controller-variable problems with `(X, Y)` fixed, minimizing gamma_i with
+/// the disk: independent problems, solved on parallel threads (each solve is single-threaded
+/// and deterministic). `None` when one fails or ends above `gamma` (the caller falls back to
+/// the joint problem).
+#[allow(clippy::too_many_arguments)]
+fn vertex_problems(
+    p: &GeneralizedPlant,
+    xv: &DMatrix<f64>,
+    yv: &DMatrix<f64>,
+    gamma_backoff: f64,
+    opts: &SynthesisOptions,
+    log: &mut dyn FnMut(&str),
+    solves: &mut Vec<SolveReport>,
+) -> Result<Option<Vec<VertexValues>>> {
+    let nv = p.vertices.len();
+    let mut problems = Vec::new();
+    for i in 0..nv {
+        let mut sdp = Sdp::new();
+        let kv = [vertex_vars(p, &mut sdp)];
+        let g = sdp.scalar();
+        sdp.minimize_scalar(&g, 1.0);
+        cov_problem(
+            p,
+            &[i],
+            &kv,
+            &AffineMat::constant(xv),
+            &AffineMat::constant(yv),
+            Err(&g),
+            opts,
+            &mut sdp,
+        )?;
+        problems.push((sdp, kv[0], g));
+    }
+    log(&format!(
+        "{nv} vertex problems (controller variables, X and Y fixed): {} variables each, solving...",
+        problems.first().map_or(0, |pr| pr.0.n_vars())
+    ));
+    let settings = opts.sdp;
+    let solved: Vec<Result<SdpSolution>> = std::thread::scope(|sc| {
+        let handles: Vec<_> = problems
+            .iter()
+            .enumerate()
+            .map(|(i, (sdp, _, _))| {
+                sc.spawn(move || sdp.solve(&format!("vertex {i} controller variables"), &settings))
+            })
+            .collect();
+        handles
+            .into_iter()
+            .map(|h| {
+                h.join().unwrap_or_else(|_| {
+                    Err(Error::numerical(
+                        "synthesize",
+                        "vertex solve thread panicked",
+                    ))
+                })
+            })
+            .collect()
+    });
+    let mut ctrl = Vec::new();
+    let mut ok = true;
+    for (i, (res, (_, k, g))) in solved.into_iter().zip(&problems).enumerate() {
+        let name = format!("vertex {i} controller variables (X, Y fixed)");
+        match res {
+            Ok(s) => {
+                if let Some(note) = retry_note(&name, &s) {
+                    log(&note);
+                }
+                log(&format!(
+                    "{name}: {} after {} iterations, {:.2} s, gamma_{i} = {:.6}",
+                    s.status,
+                    s.iterations,
+                    s.solve_time_s,
+                    s.scalar(g)
+                ));
+                solves.push(SolveReport::from(&name, &s));
+                // The back-off maximizes t, which makes the projection LMIs nearly active at
+                // gamma_backoff, so gamma_i lands at gamma_backoff up to solver accuracy.
+                if s.scalar(g) <= gamma_backoff * (1.0 + 1e-4) {
+                    ctrl.push(VertexValues {
+                        ah: s.value(&k.ah),
+                        bh: s.value(&k.bh),
+                        ch: s.value(&k.ch),
+                        dh: s.value(&k.dh),
+                    });
+                } else {
+                    log(&format!(
+                        "{name}: gamma_{i} above the back-off gamma {gamma_backoff}; falling back to the joint problem"
+                    ));
+                    ok = false;
+                }
+            }
+            Err(e) => {
+                log(&format!("{name}: {e}; falling back to the joint problem"));
+                ok = false;
+            }
+        }
+    }
+    Ok(ok.then_some(ctrl))
+}

@@ -1,0 +1,48 @@
+//! The frozen-parameter verification grid: closed-loop H-infinity norm and poles of the
+//! plant and the scheduled controller frozen at each grid point.
+
+use super::{closed_loop, LpvController, PlantMatrices};
+use crate::error::Result;
+
+/// One point of the frozen-parameter verification grid.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FrozenPoint {
+    pub theta: Vec<f64>,
+    /// Closed-loop H-infinity norm (w to z) at the frozen parameter.
+    pub hinf: f64,
+    pub peak_frequency_rad_s: f64,
+    /// Largest real part of the closed-loop poles.
+    pub spectral_abscissa: f64,
+}
+
+/// Frozen-parameter check on a grid: `plant_at(theta)` gives the plant (synthesis model), and
+/// the closed loop with `K(theta)` is evaluated for its H-infinity norm and poles.
+pub fn frozen_grid<F>(
+    controller: &LpvController,
+    thetas: &[Vec<f64>],
+    mut plant_at: F,
+) -> Result<Vec<FrozenPoint>>
+where
+    F: FnMut(&[f64]) -> Result<PlantMatrices>,
+{
+    thetas
+        .iter()
+        .map(|th| {
+            let p = plant_at(th)?;
+            let cl = closed_loop(&p, &controller.at(th)?)?;
+            let sa = cl.spectral_abscissa();
+            let (h, w) = if sa < 0.0 {
+                let r = crate::lti::hinf::hinf_norm(&cl, 1e-6)?;
+                (r.value, r.peak_frequency_rad_s)
+            } else {
+                (f64::INFINITY, f64::NAN)
+            };
+            Ok(FrozenPoint {
+                theta: th.clone(),
+                hinf: h,
+                peak_frequency_rad_s: w,
+                spectral_abscissa: sa,
+            })
+        })
+        .collect()
+}
