@@ -9,6 +9,8 @@ use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
+use crate::lpv::{Channels, ParameterBox, VertexSystem};
+use crate::lti::linalg::{hcat, vcat};
 use crate::lti::StateSpace;
 
 /// Version of the controller-file schema. Bump on any incompatible change.
@@ -162,14 +164,9 @@ impl ControllerFile {
                 self.parameter_bounds.len(),
             ));
         }
-        for (k, [lo, hi]) in self.parameter_bounds.iter().enumerate() {
-            if !(lo.is_finite() && hi.is_finite() && lo < hi) {
-                return Err(Error::invalid(
-                    format!("parameter_bounds[{k}]"),
-                    format!("need finite lower < upper, got [{lo}, {hi}]"),
-                ));
-            }
-        }
+        let pbox = self
+            .parameter_box()
+            .map_err(|e| Error::invalid("parameter_bounds", e.to_string()))?;
         if self.vertices.len() != 1usize << np {
             return Err(Error::dimension(
                 "vertices",
@@ -190,12 +187,7 @@ impl ControllerFile {
         }
         for (i, v) in self.vertices.iter().enumerate() {
             // vertex i is the box corner whose bit k selects the upper bound of parameter k
-            let corner: Vec<f64> = self
-                .parameter_bounds
-                .iter()
-                .enumerate()
-                .map(|(k, b)| if (i >> k) & 1 == 1 { b[1] } else { b[0] })
-                .collect();
+            let corner = pbox.vertex(i);
             if v.parameters != corner {
                 return Err(Error::invalid(
                     format!("vertices[{i}].parameters"),
@@ -205,6 +197,69 @@ impl ControllerFile {
             self.vertex_controller(i)?;
         }
         Ok(())
+    }
+
+    /// The parameter box (names and bounds); refused when a parameter has no width.
+    pub fn parameter_box(&self) -> Result<ParameterBox> {
+        let b = ParameterBox::from_bounds(self.parameter_names.clone(), &self.parameter_bounds)?;
+        if !b.is_empty() {
+            b.require_proper()?;
+        }
+        Ok(b)
+    }
+
+    /// The channel partition of the generalized plant (the name lists).
+    pub fn channels(&self) -> Channels {
+        Channels {
+            w: self.w_names.clone(),
+            u: self.u_names.clone(),
+            z: self.z_names.clone(),
+            y: self.y_names.clone(),
+        }
+    }
+
+    /// The scheduled controller (inputs y, outputs u, physical units).
+    pub fn controller_system(&self) -> Result<VertexSystem> {
+        let ks = (0..self.vertices.len())
+            .map(|i| self.vertex_controller(i))
+            .collect::<Result<Vec<_>>>()?;
+        VertexSystem::new(self.parameter_box()?, ks)
+    }
+
+    /// The generalized plant (inputs `[w; u]`, outputs `[z; y]`, with the channel names).
+    pub fn plant_system(&self) -> Result<VertexSystem> {
+        let ps = (0..self.vertices.len())
+            .map(|i| self.vertex_plant(i))
+            .collect::<Result<Vec<_>>>()?;
+        VertexSystem::new(self.parameter_box()?, ps)?.with_channels(self.channels())
+    }
+
+    /// The generalized plant at vertex `i`, inputs `[w; u]`, outputs `[z; y]`.
+    pub fn vertex_plant(&self, i: usize) -> Result<StateSpace> {
+        let v = self
+            .vertices
+            .get(i)
+            .ok_or_else(|| Error::invalid("vertex", format!("index {i} out of range")))?;
+        let g = &v.generalized_plant;
+        let (nw, nz) = (self.w_names.len(), self.z_names.len());
+        let (nu, ny) = (self.u_names.len(), self.y_names.len());
+        let f = |m: &str| format!("vertices[{i}].generalized_plant.{m}");
+        let n = g.A.len();
+        let a = from_rows(&f("A"), &g.A, n, n)?;
+        let b1 = from_rows(&f("B1"), &g.B1, n, nw)?;
+        let b2 = from_rows(&f("B2"), &g.B2, n, nu)?;
+        let c1 = from_rows(&f("C1"), &g.C1, nz, n)?;
+        let c2 = from_rows(&f("C2"), &g.C2, ny, n)?;
+        let d11 = from_rows(&f("D11"), &g.D11, nz, nw)?;
+        let d12 = from_rows(&f("D12"), &g.D12, nz, nu)?;
+        let d21 = from_rows(&f("D21"), &g.D21, ny, nw)?;
+        let d22 = from_rows(&f("D22"), &g.D22, ny, nu)?;
+        StateSpace::new(
+            a,
+            hcat(&b1, &b2),
+            vcat(&c1, &c2),
+            vcat(&hcat(&d11, &d12), &hcat(&d21, &d22)),
+        )
     }
 
     /// The controller at vertex `i` as a state-space system (physical units).

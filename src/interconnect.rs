@@ -33,6 +33,7 @@
 use nalgebra::{DMatrix, DVector};
 
 use crate::error::{check_finite, Error, Result};
+use crate::lpv::ParameterBox;
 use crate::lti::linalg::{hcat, max_abs, vcat};
 use crate::lti::{state_scaling, StateSpace};
 use crate::model::{HypersonicModel, RigidModel};
@@ -52,6 +53,15 @@ pub struct PlantMatrices {
 }
 
 impl PlantMatrices {
+    /// The plant as one system, inputs `[w; u]`, outputs `[z; y]`.
+    pub fn system(&self) -> Result<StateSpace> {
+        StateSpace::new(
+            self.a.clone(),
+            hcat(&self.b1, &self.b2),
+            vcat(&self.c1, &self.c2),
+            vcat(&hcat(&self.d11, &self.d12), &hcat(&self.d21, &self.d22)),
+        )
+    }
     /// Check shapes and finiteness, naming the matrix.
     pub fn validate(&self) -> Result<()> {
         let n = self.a.nrows();
@@ -98,7 +108,7 @@ pub struct PlantVertex {
 /// `D22 = 0`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GeneralizedPlant {
-    pub bounds: Vec<[f64; 2]>,
+    pub parameters: ParameterBox,
     pub vertices: Vec<PlantVertex>,
     pub b2: DMatrix<f64>,
     pub c2: DMatrix<f64>,
@@ -106,56 +116,13 @@ pub struct GeneralizedPlant {
     pub d21: DMatrix<f64>,
 }
 
-/// Corner `index` of a box: bit k selects the lower (0) or upper (1) bound of parameter k.
-pub fn box_corner(bounds: &[[f64; 2]], index: usize) -> Vec<f64> {
-    bounds
-        .iter()
-        .enumerate()
-        .map(|(k, b)| if (index >> k) & 1 == 1 { b[1] } else { b[0] })
-        .collect()
-}
-
-/// Multilinear (box) interpolation weights of the 2^n corners at `theta`; a `theta` of the
-/// wrong length, non-finite or outside the box is refused, naming the parameter index.
-pub fn box_weights(bounds: &[[f64; 2]], theta: &[f64]) -> Result<Vec<f64>> {
-    if theta.len() != bounds.len() {
-        return Err(Error::dimension("theta", bounds.len(), theta.len()));
-    }
-    let mut s = Vec::with_capacity(bounds.len());
-    for (k, (b, &t)) in bounds.iter().zip(theta).enumerate() {
-        if !(t.is_finite() && t >= b[0] && t <= b[1]) {
-            return Err(Error::invalid(
-                format!("theta[{k}]"),
-                format!("{t} outside the box [{}, {}]", b[0], b[1]),
-            ));
-        }
-        s.push((t - b[0]) / (b[1] - b[0]));
-    }
-    Ok(crate::lpv::multilinear_weights(&s))
-}
-
-fn check_box(bounds: &[[f64; 2]]) -> Result<()> {
-    if bounds.is_empty() {
-        return Err(Error::invalid("parameter box", "no parameters (empty box)"));
-    }
-    for (k, b) in bounds.iter().enumerate() {
-        if !(b[0].is_finite() && b[1].is_finite() && b[0] < b[1]) {
-            return Err(Error::invalid(
-                format!("parameter box [{k}]"),
-                format!("need finite lower < upper, got [{}, {}]", b[0], b[1]),
-            ));
-        }
-    }
-    Ok(())
-}
-
 impl GeneralizedPlant {
     /// Build from the full plant matrices at the box corners (`corners[i]` at
-    /// [`box_corner`]`(bounds, i)`). Refuses parameter-dependent `B2, C2, D12, D21` and a
+    /// [`ParameterBox::vertex`]`(i)`). Refuses parameter-dependent `B2, C2, D12, D21` and a
     /// nonzero `D22`, naming the matrix.
-    pub fn new(bounds: Vec<[f64; 2]>, corners: Vec<PlantMatrices>) -> Result<Self> {
-        check_box(&bounds)?;
-        let nv = 1usize << bounds.len();
+    pub fn new(parameters: ParameterBox, corners: Vec<PlantMatrices>) -> Result<Self> {
+        parameters.require_proper()?;
+        let nv = 1usize << parameters.len();
         if corners.len() != nv {
             return Err(Error::dimension("plant vertices", nv, corners.len()));
         }
@@ -213,7 +180,7 @@ impl GeneralizedPlant {
                         format!(
                             "depends on the parameters (vertex {i} {:?} differs from vertex 0 by {diff:e}); \
                              the polytopic method needs it constant",
-                            box_corner(&bounds, i)
+                            parameters.vertex(i)
                         ),
                     ));
                 }
@@ -223,7 +190,7 @@ impl GeneralizedPlant {
             .iter()
             .enumerate()
             .map(|(i, c)| PlantVertex {
-                parameters: box_corner(&bounds, i),
+                parameters: parameters.vertex(i),
                 a: c.a.clone(),
                 b1: c.b1.clone(),
                 c1: c.c1.clone(),
@@ -231,7 +198,7 @@ impl GeneralizedPlant {
             })
             .collect();
         Ok(GeneralizedPlant {
-            bounds,
+            parameters,
             vertices,
             b2: first.b2.clone(),
             c2: first.c2.clone(),
@@ -240,16 +207,17 @@ impl GeneralizedPlant {
         })
     }
     /// Build by evaluating `plant_at(theta)` at every box corner.
-    pub fn from_box<F>(bounds: Vec<[f64; 2]>, mut plant_at: F) -> Result<Self>
+    pub fn from_box<F>(parameters: ParameterBox, mut plant_at: F) -> Result<Self>
     where
         F: FnMut(&[f64]) -> Result<PlantMatrices>,
     {
-        check_box(&bounds)?;
-        let nv = 1usize << bounds.len();
-        let corners = (0..nv)
-            .map(|i| plant_at(&box_corner(&bounds, i)))
+        parameters.require_proper()?;
+        let corners = parameters
+            .vertices()
+            .iter()
+            .map(|th| plant_at(th))
             .collect::<Result<Vec<_>>>()?;
-        Self::new(bounds, corners)
+        Self::new(parameters, corners)
     }
     pub fn nx(&self) -> usize {
         self.b2.nrows()
@@ -510,8 +478,12 @@ impl SynthesisPlant {
     /// Assemble the SPEC 2.6 plant at the temperature-box corners and scale its states.
     pub fn new(design: &PlantDesign) -> Result<Self> {
         let b = blocks(design)?;
-        let bounds = vec![design.bounds];
-        let mid = assemble(design, &b, 0.5 * (bounds[0][0] + bounds[0][1]))?;
+        let parameters = ParameterBox::single(
+            crate::model::elastic::TEMPERATURE,
+            design.bounds[0],
+            design.bounds[1],
+        )?;
+        let mid = assemble(design, &b, 0.5 * (design.bounds[0] + design.bounds[1]))?;
         let sys = StateSpace::new(
             mid.a.clone(),
             hcat(&mid.b1, &mid.b2),
@@ -519,7 +491,7 @@ impl SynthesisPlant {
             DMatrix::zeros(mid.c1.nrows() + mid.c2.nrows(), mid.b1.ncols() + 1),
         )?;
         let (_, scaling) = state_scaling(&sys);
-        let plant = GeneralizedPlant::from_box(bounds, |th| {
+        let plant = GeneralizedPlant::from_box(parameters, |th| {
             Ok(scale_states(&assemble(design, &b, th[0])?, &scaling))
         })?;
         Ok(SynthesisPlant {

@@ -1,6 +1,7 @@
 //! Integration tests of the LPV synthesis and its certificate on small plants.
 #![cfg(feature = "sdp")]
 
+use hyperlpv::lpv::ParameterBox;
 use hyperlpv::lti::{hinf_norm, StateSpace};
 use hyperlpv::synthesis::{
     certify, closed_loop, synthesize, synthesize_and_certify, CertifyOptions, GeneralizedPlant,
@@ -80,7 +81,11 @@ fn single_vertex_lmi_gamma_matches_two_riccati_formula() {
         let exact = dgkf_gamma(a, b1, b2, c1, c2);
         // Two identical vertices (an LPV plant that happens to be constant).
         let p = dgkf_plant(a, b1, b2, c1, c2);
-        let gp = GeneralizedPlant::new(vec![[0.0, 1.0]], vec![p.clone(), p]).unwrap();
+        let gp = GeneralizedPlant::new(
+            ParameterBox::unnamed(&[[0.0, 1.0]]).unwrap(),
+            vec![p.clone(), p],
+        )
+        .unwrap();
         let opts = SynthesisOptions {
             disk_radius: None,
             ..SynthesisOptions::default()
@@ -174,7 +179,11 @@ fn two_vertex_design_with_disk_is_certified_and_inside_the_disk() {
         p.c1[(1, 1)] = 0.0;
         p
     };
-    let gp = GeneralizedPlant::new(vec![[0.0, 1.0]], vec![plant_at(0.0), plant_at(1.0)]).unwrap();
+    let gp = GeneralizedPlant::new(
+        ParameterBox::unnamed(&[[0.0, 1.0]]).unwrap(),
+        vec![plant_at(0.0), plant_at(1.0)],
+    )
+    .unwrap();
     let opts = SynthesisOptions {
         disk_radius: Some(50.0),
         ..SynthesisOptions::default()
@@ -218,7 +227,11 @@ fn projection_and_change_of_variables_agree_without_disk() {
         d21: m(1, 2, &[0.0, 0.2]),
         d22: DMatrix::zeros(1, 1),
     };
-    let gp = GeneralizedPlant::new(vec![[0.0, 1.0]], vec![plant_at(0.0), plant_at(1.0)]).unwrap();
+    let gp = GeneralizedPlant::new(
+        ParameterBox::unnamed(&[[0.0, 1.0]]).unwrap(),
+        vec![plant_at(0.0), plant_at(1.0)],
+    )
+    .unwrap();
     let base = SynthesisOptions {
         disk_radius: None,
         ..SynthesisOptions::default()

@@ -4,6 +4,8 @@
 //! - [`ParameterBox`]: names and bounds of the scheduling parameters, its 2^n vertices and
 //!   the multilinear (box) interpolation weights used to schedule vertex controllers;
 //! - [`AffineSs`]: the affine parameter-dependent system, evaluation, vertices;
+//! - [`VertexSystem`]: the polytopic (vertex) form, one system per box corner, with an
+//!   optional [`Channels`] partition for generalized plants (`vertex`);
 //! - [`lft`]: the LFT form `P(theta) = F_l(P_hat, Theta)` of the seed's Fig. 1;
 //! - [`modal`]: the modal (r, i) route with fitting from a (T, omega, zeta) table;
 //! - [`second_order`]: the M, C, K(theta) route with unsteady aerodynamics.
@@ -11,6 +13,7 @@
 pub mod lft;
 pub mod modal;
 pub mod second_order;
+pub mod vertex;
 
 use nalgebra::DMatrix;
 
@@ -20,6 +23,7 @@ use crate::lti::StateSpace;
 pub use lft::LftForm;
 pub use modal::{ModalLpv, ModalRow};
 pub use second_order::SecondOrderLpv;
+pub use vertex::{Channels, VertexSystem};
 
 /// Names and bounds of the scheduling parameters: theta_k in [lower_k, upper_k].
 #[derive(Debug, Clone, PartialEq)]
@@ -69,6 +73,63 @@ impl ParameterBox {
         })
     }
 
+    /// From `[lower, upper]` pairs.
+    pub fn from_bounds(names: Vec<String>, bounds: &[[f64; 2]]) -> Result<Self> {
+        Self::new(
+            names,
+            bounds.iter().map(|b| b[0]).collect(),
+            bounds.iter().map(|b| b[1]).collect(),
+        )
+    }
+
+    /// Unnamed parameters `theta_1, theta_2, ...` from `[lower, upper]` pairs.
+    pub fn unnamed(bounds: &[[f64; 2]]) -> Result<Self> {
+        let names = (1..=bounds.len()).map(|k| format!("theta_{k}")).collect();
+        Self::from_bounds(names, bounds)
+    }
+
+    /// The `[lower, upper]` pairs.
+    pub fn bounds(&self) -> Vec<[f64; 2]> {
+        self.lower
+            .iter()
+            .zip(&self.upper)
+            .map(|(&l, &u)| [l, u])
+            .collect()
+    }
+
+    /// Refuse a box without parameters or with a parameter of zero width (what a polytopic
+    /// synthesis needs), naming the parameter.
+    pub fn require_proper(&self) -> Result<()> {
+        if self.is_empty() {
+            return Err(Error::invalid("parameter box", "no parameters (empty box)"));
+        }
+        for k in 0..self.len() {
+            if self.lower[k] >= self.upper[k] {
+                return Err(Error::invalid(
+                    format!("parameter box '{}'", self.names[k]),
+                    format!(
+                        "need lower < upper, got [{}, {}]",
+                        self.lower[k], self.upper[k]
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Corner `j` (bit `k` of `j` selects the upper bound of parameter `k`).
+    pub fn vertex(&self, j: usize) -> Vec<f64> {
+        (0..self.len())
+            .map(|k| {
+                if j >> k & 1 == 1 {
+                    self.upper[k]
+                } else {
+                    self.lower[k]
+                }
+            })
+            .collect()
+    }
+
     /// A one-parameter box.
     pub fn single(name: &str, lower: f64, upper: f64) -> Result<Self> {
         Self::new(vec![name.to_string()], vec![lower], vec![upper])
@@ -98,20 +159,7 @@ impl ParameterBox {
     /// The 2^n corners. Vertex `j` takes the upper bound of parameter k when bit k of j is set,
     /// so for one parameter the vertices are [lower, upper].
     pub fn vertices(&self) -> Vec<Vec<f64>> {
-        let n = self.len();
-        (0..1usize << n)
-            .map(|j| {
-                (0..n)
-                    .map(|k| {
-                        if j >> k & 1 == 1 {
-                            self.upper[k]
-                        } else {
-                            self.lower[k]
-                        }
-                    })
-                    .collect()
-            })
-            .collect()
+        (0..1usize << self.len()).map(|j| self.vertex(j)).collect()
     }
 
     /// Refuse theta of the wrong length, non-finite or outside the box (naming the parameter).

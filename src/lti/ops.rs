@@ -205,6 +205,18 @@ pub fn star(p: &StateSpace, k: &StateSpace, nu: usize, ny: usize) -> Result<Stat
 
 /// Lower LFT `F_l(P, K) = P11 + P12 K (I - P22 K)^-1 P21`; K's sizes fix the partition
 /// (P's last `nu(K)` outputs are y, P's last `ny(K)` inputs are u). States `[x_P; x_K]`.
+///
+/// The crate's one closed-loop builder (synthesis certificate, frozen grids, the study's
+/// frozen loops, the simulation core's affine form). With `D22 = 0` (every generalized plant
+/// of the polytopic synthesis) the loop needs no inverse and the closed loop is, exactly,
+///
+/// ```text
+/// A_cl = [A + B2 D_K C2, B2 C_K; B_K C2, A_K]    B_cl = [B1 + B2 D_K D21; B_K D21]
+/// C_cl = [C1 + D12 D_K C2, D12 C_K]              D_cl = D11 + D12 D_K D21
+/// ```
+///
+/// (this product order is kept: the certified numbers depend on it); otherwise the star
+/// product with the well-posedness check of [`static_interconnect`].
 pub fn lft_lower(p: &StateSpace, k: &StateSpace) -> Result<StateSpace> {
     p.validate()?;
     k.validate()?;
@@ -215,7 +227,36 @@ pub fn lft_lower(p: &StateSpace, k: &StateSpace) -> Result<StateSpace> {
             format!("{}x{}", k.ny(), k.nu()),
         ));
     }
-    star(p, k, k.ny(), k.nu())
+    let (nu, ny) = (k.ny(), k.nu());
+    let (nw, nz) = (p.nu() - nu, p.ny() - ny);
+    if p.d.view((nz, nw), (ny, nu)).iter().any(|v| *v != 0.0) {
+        return star(p, k, nu, ny);
+    }
+    let n = p.nx();
+    let b1 = p.b.columns(0, nw).into_owned();
+    let b2 = p.b.columns(nw, nu).into_owned();
+    let c1 = p.c.rows(0, nz).into_owned();
+    let c2 = p.c.rows(nz, ny).into_owned();
+    let d11 = p.d.view((0, 0), (nz, nw)).into_owned();
+    let d12 = p.d.view((0, nw), (nz, nu)).into_owned();
+    let d21 = p.d.view((nz, 0), (ny, nw)).into_owned();
+    let nk = k.nx();
+    let mut a = DMatrix::zeros(n + nk, n + nk);
+    a.view_mut((0, 0), (n, n))
+        .copy_from(&(&p.a + &b2 * &k.d * &c2));
+    a.view_mut((0, n), (n, nk)).copy_from(&(&b2 * &k.c));
+    a.view_mut((n, 0), (nk, n)).copy_from(&(&k.b * &c2));
+    a.view_mut((n, n), (nk, nk)).copy_from(&k.a);
+    let mut b = DMatrix::zeros(n + nk, nw);
+    b.view_mut((0, 0), (n, nw))
+        .copy_from(&(&b1 + &b2 * &k.d * &d21));
+    b.view_mut((n, 0), (nk, nw)).copy_from(&(&k.b * &d21));
+    let mut c = DMatrix::zeros(nz, n + nk);
+    c.view_mut((0, 0), (nz, n))
+        .copy_from(&(&c1 + &d12 * &k.d * &c2));
+    c.view_mut((0, n), (nz, nk)).copy_from(&(&d12 * &k.c));
+    let d = &d11 + &d12 * &k.d * &d21;
+    StateSpace::new(a, b, c, d)
 }
 
 /// Upper LFT `F_u(P, Delta) = P22 + P21 Delta (I - P11 Delta)^-1 P12`; Delta's sizes fix the
@@ -460,6 +501,20 @@ mod tests {
         let fu0 = lft_upper(&p, &dl0).unwrap();
         assert_eq!(fu0.a.view((0, 0), (4, 4)).into_owned(), p.a);
         assert!(lft_lower(&p, &rsys(1, 5, 1, &mut rng)).is_err());
+    }
+
+    #[test]
+    fn lft_lower_without_d22_equals_the_star_product() {
+        let mut rng = ChaCha8Rng::seed_from_u64(9);
+        // P: inputs [w(3); u(1)], outputs [z(2); y(2)], D22 = 0; K: 1x2.
+        let mut p = rsys(4, 4, 4, &mut rng);
+        p.d.view_mut((2, 3), (2, 1)).fill(0.0);
+        let k = rsys(3, 2, 1, &mut rng);
+        let fl = lft_lower(&p, &k).unwrap();
+        let st = star(&p, &k, 1, 2).unwrap();
+        for s in points(&mut rng) {
+            check(&fl, s, &st.eval(s).unwrap());
+        }
     }
 
     #[test]

@@ -23,6 +23,8 @@ use nalgebra::DMatrix;
 
 use crate::controller::ControllerFile;
 use crate::error::{Error, Result};
+use crate::lpv::VertexSystem;
+use crate::lti::StateSpace;
 use crate::sim::affine::AffineLinear;
 use crate::sim::plant::{PlantData, H, Q, THETA, V};
 
@@ -114,14 +116,24 @@ pub struct ControllerQuad {
     pub d: DMatrix<f64>,
 }
 
-/// The vertex controllers of a one-parameter controller file and their affine interpolation
-/// K(T) = K_lo + (T - T_lo) / (T_hi - T_lo) (K_hi - K_lo).
+/// The scheduled controller of a one-parameter controller file: its vertex form (the crate's
+/// one parameter-varying system type, [`VertexSystem`]) and the temperature range; K(T) is the
+/// affine interpolation `K_lo + (T - T_lo) / (T_hi - T_lo) (K_hi - K_lo)`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ScheduledController {
-    pub lo: ControllerQuad,
-    pub hi: ControllerQuad,
+    /// The controller, inputs [alpha_meas, alpha_des], output u, vertices at T_lo and T_hi.
+    pub controller: VertexSystem,
     pub t_lo: f64,
     pub t_hi: f64,
+}
+
+fn quad(s: &StateSpace) -> ControllerQuad {
+    ControllerQuad {
+        a: s.a.clone(),
+        b: s.b.clone(),
+        c: s.c.clone(),
+        d: s.d.clone(),
+    }
 }
 
 impl ScheduledController {
@@ -138,11 +150,21 @@ impl ScheduledController {
                 ),
             ));
         }
-        let [t_lo, t_hi] = f.parameter_bounds[0];
-        let mut quads = Vec::new();
-        // validate() has checked that vertex 0 sits at t_lo and vertex 1 at t_hi
-        for i in 0..2 {
-            let ss = f.vertex_controller(i)?;
+        Self::from_system(f.controller_system()?)
+    }
+
+    /// From a vertex controller over one parameter, 2 inputs, 1 output.
+    pub fn from_system(system: VertexSystem) -> Result<Self> {
+        if system.parameters.len() != 1 {
+            return Err(Error::invalid(
+                "scheduled controller",
+                format!(
+                    "needs one scheduling parameter, got {}",
+                    system.parameters.len()
+                ),
+            ));
+        }
+        for (i, ss) in system.vertices.iter().enumerate() {
             if ss.nu() != 2 || ss.ny() != 1 {
                 return Err(Error::dimension(
                     format!("vertices[{i}].controller"),
@@ -150,58 +172,58 @@ impl ScheduledController {
                     format!("{} inputs, {} outputs", ss.nu(), ss.ny()),
                 ));
             }
-            quads.push(ControllerQuad {
-                a: ss.a,
-                b: ss.b,
-                c: ss.c,
-                d: ss.d,
-            });
         }
-        let hi = quads.pop().expect("two vertices");
-        let lo = quads.pop().expect("two vertices");
-        if lo.a.nrows() != hi.a.nrows() {
-            return Err(Error::dimension(
-                "vertex controller orders",
-                lo.a.nrows(),
-                hi.a.nrows(),
-            ));
-        }
-        Ok(ScheduledController { lo, hi, t_lo, t_hi })
+        let (t_lo, t_hi) = (system.parameters.lower()[0], system.parameters.upper()[0]);
+        Ok(ScheduledController {
+            controller: system,
+            t_lo,
+            t_hi,
+        })
     }
 
     /// Controller order.
     pub fn order(&self) -> usize {
-        self.lo.a.nrows()
+        self.controller.order()
+    }
+
+    /// The vertex controller at T_lo.
+    pub fn lo(&self) -> ControllerQuad {
+        quad(&self.controller.vertices[0])
+    }
+
+    /// The vertex controller at T_hi.
+    pub fn hi(&self) -> ControllerQuad {
+        quad(&self.controller.vertices[1])
+    }
+
+    /// The controller driving the loop at T under `scheduling`, as a frozen system.
+    pub fn at(&self, t: f64, scheduling: Scheduling) -> Result<StateSpace> {
+        match scheduling {
+            Scheduling::FrozenLow => Ok(self.controller.vertices[0].clone()),
+            Scheduling::FrozenHigh => Ok(self.controller.vertices[1].clone()),
+            Scheduling::Lpv => self.controller.at(&[t]),
+        }
     }
 
     /// (constant part, T-coefficient) of each matrix under `scheduling`.
     pub fn affine_parts(&self, scheduling: Scheduling) -> (ControllerQuad, ControllerQuad) {
+        let lo = self.lo();
         let zero = |m: &DMatrix<f64>| DMatrix::zeros(m.nrows(), m.ncols());
         let zeros = ControllerQuad {
-            a: zero(&self.lo.a),
-            b: zero(&self.lo.b),
-            c: zero(&self.lo.c),
-            d: zero(&self.lo.d),
+            a: zero(&lo.a),
+            b: zero(&lo.b),
+            c: zero(&lo.c),
+            d: zero(&lo.d),
         };
         match scheduling {
-            Scheduling::FrozenLow => (self.lo.clone(), zeros),
-            Scheduling::FrozenHigh => (self.hi.clone(), zeros),
+            Scheduling::FrozenLow => (lo, zeros),
+            Scheduling::FrozenHigh => (self.hi(), zeros),
             Scheduling::Lpv => {
-                let span = self.t_hi - self.t_lo;
-                let slope = |lo: &DMatrix<f64>, hi: &DMatrix<f64>| (hi - lo) / span;
-                let k1 = ControllerQuad {
-                    a: slope(&self.lo.a, &self.hi.a),
-                    b: slope(&self.lo.b, &self.hi.b),
-                    c: slope(&self.lo.c, &self.hi.c),
-                    d: slope(&self.lo.d, &self.hi.d),
-                };
-                let k0 = ControllerQuad {
-                    a: &self.lo.a - &k1.a * self.t_lo,
-                    b: &self.lo.b - &k1.b * self.t_lo,
-                    c: &self.lo.c - &k1.c * self.t_lo,
-                    d: &self.lo.d - &k1.d * self.t_lo,
-                };
-                (k0, k1)
+                let (k0, k1) = self
+                    .controller
+                    .affine_parts()
+                    .expect("one parameter of nonzero width (checked at construction)");
+                (quad(&k0), quad(&k1))
             }
         }
     }
@@ -367,11 +389,12 @@ pub(crate) mod tests {
         // direct evaluation at T = 3000 with the interpolated controller
         let t = 3000.0;
         let lam = (t - k.t_lo) / (k.t_hi - k.t_lo);
+        let (lo, hi) = (k.lo(), k.hi());
         let kq = ControllerQuad {
-            a: &k.lo.a * (1.0 - lam) + &k.hi.a * lam,
-            b: &k.lo.b * (1.0 - lam) + &k.hi.b * lam,
-            c: &k.lo.c * (1.0 - lam) + &k.hi.c * lam,
-            d: &k.lo.d * (1.0 - lam) + &k.hi.d * lam,
+            a: &lo.a * (1.0 - lam) + &hi.a * lam,
+            b: &lo.b * (1.0 - lam) + &hi.b * lam,
+            c: &lo.c * (1.0 - lam) + &hi.c * lam,
+            d: &lo.d * (1.0 - lam) + &hi.d * lam,
         };
         let (r, i) = plant.perturbed_modal(t, 0.5, -1.0);
         let a_e = DMatrix::from_row_slice(2, 2, &[r, -i, i, r]);
@@ -384,6 +407,124 @@ pub(crate) mod tests {
         );
         assert!((sys.a(t) - a).amax() < 1e-9);
         assert!((&sys.c0 + &sys.c1 * t - c).amax() < 1e-12);
+    }
+}
+
+#[cfg(test)]
+mod against_lft {
+    use super::*;
+    use crate::lti::linalg::{hcat, vcat};
+    use crate::lti::ops::lft_lower;
+    use crate::sim::fixture;
+
+    /// The open loop of SPEC 5 as a generalized plant at T: states [x_r, x_e, x_dr, x_de],
+    /// inputs [d; u], outputs [the `out` rows; y = (alpha_meas, alpha_des)], D22 = 0.
+    fn open_loop(plant: &PlantData, s: &LoopSettings, t: f64) -> StateSpace {
+        use states::*;
+        let n = CONTROLLER;
+        let (r, i) = plant.perturbed_modal(t, s.delta_damping, s.delta_frequency);
+        let (rd, id) = plant.desired;
+        let g = 1.0 + s.delta_mode_shape * plant.mode_shape_weight;
+        let mut a = DMatrix::zeros(n, n);
+        a.view_mut((RIGID, RIGID), (5, 5)).copy_from(&plant.a_r);
+        a.view_mut((ELASTIC, ELASTIC), (2, 2))
+            .copy_from(&DMatrix::from_row_slice(2, 2, &[r, -i, i, r]));
+        a.view_mut((DESIRED_RIGID, DESIRED_RIGID), (5, 5))
+            .copy_from(&plant.a_r);
+        a.view_mut((DESIRED_ELASTIC, DESIRED_ELASTIC), (2, 2))
+            .copy_from(&DMatrix::from_row_slice(2, 2, &[rd, -id, id, rd]));
+        let col = |rig: usize, el: usize| {
+            let mut b = DMatrix::zeros(n, 1);
+            b.view_mut((rig, 0), (5, 1)).copy_from(&plant.b_r);
+            b.view_mut((el, 0), (2, 1)).copy_from(&plant.b_e);
+            b
+        };
+        let bu = col(RIGID, ELASTIC);
+        let bd = &bu + col(DESIRED_RIGID, DESIRED_ELASTIC);
+        let row = |rig: usize, el: usize, f: f64| {
+            let mut c = DMatrix::zeros(1, n);
+            c.view_mut((0, rig), (1, 5)).copy_from(&(&plant.c_r * f));
+            c.view_mut((0, el), (1, 2)).copy_from(&(&plant.c_e * f));
+            c
+        };
+        let mut cz = DMatrix::zeros(out::COUNT, n);
+        cz.row_mut(out::ALPHA).copy_from(&row(RIGID, ELASTIC, 1.0));
+        cz.row_mut(out::ALPHA_DESIRED)
+            .copy_from(&row(DESIRED_RIGID, DESIRED_ELASTIC, 1.0));
+        cz.row_mut(out::ALPHA_MEASURED)
+            .copy_from(&row(RIGID, ELASTIC, g));
+        cz[(out::PITCH_RATE, RIGID + Q)] = 1.0;
+        cz[(out::PITCH_ANGLE, RIGID + THETA)] = 1.0;
+        cz[(out::VELOCITY, RIGID + V)] = 1.0;
+        cz[(out::ALTITUDE, RIGID + H)] = 1.0;
+        let cy = vcat(
+            &row(RIGID, ELASTIC, g),
+            &row(DESIRED_RIGID, DESIRED_ELASTIC, 1.0),
+        );
+        // z from [d, u]: controller_cmd = u, elevon = d + u
+        let mut dz = DMatrix::zeros(out::COUNT, 2);
+        dz[(out::CONTROLLER_CMD, 1)] = 1.0;
+        dz[(out::ELEVON, 0)] = 1.0;
+        dz[(out::ELEVON, 1)] = 1.0;
+        StateSpace::new(
+            a,
+            hcat(&bd, &bu),
+            vcat(&cz, &cy),
+            vcat(&dz, &DMatrix::zeros(2, 2)),
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn affine_form_equals_the_lower_lft_for_every_scheduling_mode() {
+        let plant = fixture::plant_for_tests();
+        let k = ScheduledController::from_file(&fixture::fixture_controller()).unwrap();
+        let nk = k.order();
+        for scheduling in [
+            Scheduling::Lpv,
+            Scheduling::FrozenLow,
+            Scheduling::FrozenHigh,
+        ] {
+            for enabled in [true, false] {
+                let s = LoopSettings {
+                    controller_enabled: enabled,
+                    scheduling,
+                    delta_damping: 0.4,
+                    delta_frequency: -0.7,
+                    delta_mode_shape: 0.9,
+                };
+                let sys = closed_loop(&plant, &k, &s).unwrap();
+                for t in [0.0, 1234.5, 2500.0, 4999.0, 5000.0] {
+                    let kt = if enabled {
+                        k.at(t, scheduling).unwrap()
+                    } else {
+                        StateSpace::new(
+                            DMatrix::zeros(nk, nk),
+                            DMatrix::zeros(nk, 2),
+                            DMatrix::zeros(1, nk),
+                            DMatrix::zeros(1, 2),
+                        )
+                        .unwrap()
+                    };
+                    let cl = lft_lower(&open_loop(&plant, &s, t), &kt).unwrap();
+                    let scale = 1.0 + cl.a.amax();
+                    let c = &sys.c0 + &sys.c1 * t;
+                    let d = &sys.d0 + &sys.d1 * t;
+                    for (name, got, want) in [
+                        ("A", sys.a(t), &cl.a),
+                        ("B", sys.b(t), &cl.b),
+                        ("C", c, &cl.c),
+                        ("D", d, &cl.d),
+                    ] {
+                        let e = (got - want).amax();
+                        assert!(
+                            e <= 1e-12 * scale,
+                            "{scheduling:?}, enabled {enabled}, T {t}: {name} differs by {e:e}"
+                        );
+                    }
+                }
+            }
+        }
     }
 }
 

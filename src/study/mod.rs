@@ -11,104 +11,71 @@ pub mod trajectory;
 use serde::Serialize;
 
 use crate::analysis::{mu_sweep_ss, Block, BlockStructure, MuSweep, MuSweepOptions};
-use crate::controller::{from_rows, ControllerFile};
+use crate::controller::ControllerFile;
 use crate::error::{Error, Result};
-use crate::lpv::ParameterBox;
-use crate::lti::linalg::{hcat as stack_h, vcat as stack_v};
+use crate::lpv::{ParameterBox, VertexSystem};
 use crate::lti::{hinf_norm, modes::modes, ops, StateSpace, HINF_RTOL};
 
-/// A controller file opened for analysis: vertex plants and controllers as systems.
+/// A controller file opened for analysis: the generalized plant and the controller as
+/// vertex systems (a thin view of the file).
 #[derive(Debug, Clone)]
 pub struct ScheduledLoop {
     pub file: ControllerFile,
-    pub parameters: ParameterBox,
-    /// Generalized plant per vertex, inputs [w; u], outputs [z; y].
-    pub plants: Vec<StateSpace>,
-    /// Controller per vertex, inputs y, output u (physical units).
-    pub controllers: Vec<StateSpace>,
-    pub nw: usize,
-    pub nz: usize,
+    /// Generalized plant, inputs [w; u], outputs [z; y], with the channel partition.
+    pub plant: VertexSystem,
+    /// Controller, inputs y, output u (physical units).
+    pub controller: VertexSystem,
 }
 
 impl ScheduledLoop {
     /// Open a validated controller file.
     pub fn new(file: ControllerFile) -> Result<Self> {
         file.validate()?;
-        let parameters = ParameterBox::new(
-            file.parameter_names.clone(),
-            file.parameter_bounds.iter().map(|b| b[0]).collect(),
-            file.parameter_bounds.iter().map(|b| b[1]).collect(),
-        )?;
-        let (nw, nz) = (file.w_names.len(), file.z_names.len());
+        let plant = file.plant_system()?;
+        let controller = file.controller_system()?;
         let (nu, ny) = (file.u_names.len(), file.y_names.len());
-        let mut plants = Vec::new();
-        let mut controllers = Vec::new();
-        for (i, v) in file.vertices.iter().enumerate() {
-            let g = &v.generalized_plant;
-            let f = |m: &str| format!("vertices[{i}].generalized_plant.{m}");
-            let n = g.A.len();
-            let a = from_rows(&f("A"), &g.A, n, n)?;
-            let b1 = from_rows(&f("B1"), &g.B1, n, nw)?;
-            let b2 = from_rows(&f("B2"), &g.B2, n, nu)?;
-            let c1 = from_rows(&f("C1"), &g.C1, nz, n)?;
-            let c2 = from_rows(&f("C2"), &g.C2, ny, n)?;
-            let d11 = from_rows(&f("D11"), &g.D11, nz, nw)?;
-            let d12 = from_rows(&f("D12"), &g.D12, nz, nu)?;
-            let d21 = from_rows(&f("D21"), &g.D21, ny, nw)?;
-            let d22 = from_rows(&f("D22"), &g.D22, ny, nu)?;
-            let b = stack_h(&b1, &b2);
-            let c = stack_v(&c1, &c2);
-            let d = stack_v(&stack_h(&d11, &d12), &stack_h(&d21, &d22));
-            plants.push(StateSpace::new(a, b, c, d)?);
-            let k = file.vertex_controller(i)?;
-            if k.nu() != ny || k.ny() != nu {
-                return Err(Error::dimension(
-                    format!("vertices[{i}].controller"),
-                    format!("{ny} inputs, {nu} outputs"),
-                    format!("{} inputs, {} outputs", k.nu(), k.ny()),
-                ));
-            }
-            controllers.push(k);
+        if controller.nu() != ny || controller.ny() != nu {
+            return Err(Error::dimension(
+                "vertices[].controller",
+                format!("{ny} inputs, {nu} outputs"),
+                format!("{} inputs, {} outputs", controller.nu(), controller.ny()),
+            ));
         }
         Ok(ScheduledLoop {
             file,
-            parameters,
-            plants,
-            controllers,
-            nw,
-            nz,
+            plant,
+            controller,
         })
+    }
+
+    /// The scheduling parameters.
+    pub fn parameters(&self) -> &ParameterBox {
+        &self.plant.parameters
     }
 
     /// The first parameter's bounds (temperature for the default model).
     pub fn t_range(&self) -> (f64, f64) {
-        (self.parameters.lower()[0], self.parameters.upper()[0])
+        (self.parameters().lower()[0], self.parameters().upper()[0])
     }
 
-    /// Vertex interpolation of a list of equally shaped systems at theta.
-    fn interpolate(&self, list: &[StateSpace], theta: &[f64]) -> Result<StateSpace> {
-        let w = self.parameters.vertex_weights(theta)?;
-        let mut s = list[0].clone();
-        for m in [&mut s.a, &mut s.b, &mut s.c, &mut s.d] {
-            m.fill(0.0);
-        }
-        for (wi, v) in w.iter().zip(list) {
-            s.a += &v.a * *wi;
-            s.b += &v.b * *wi;
-            s.c += &v.c * *wi;
-            s.d += &v.d * *wi;
-        }
-        Ok(s)
+    /// Number of exogenous inputs w.
+    pub fn nw(&self) -> usize {
+        self.file.w_names.len()
+    }
+
+    /// Number of regulated outputs z.
+    pub fn nz(&self) -> usize {
+        self.file.z_names.len()
     }
 
     /// The frozen generalized plant P(theta).
     pub fn plant_at(&self, theta: &[f64]) -> Result<StateSpace> {
-        self.interpolate(&self.plants, theta)
+        self.plant.at(theta)
     }
 
     /// The scheduled controller K(theta).
     pub fn controller_at(&self, theta: &[f64]) -> Result<StateSpace> {
-        self.interpolate(&self.controllers, theta)
+        self.controller.at(theta)
     }
 
     /// The frozen closed loop w -> z, `F_l(P(theta), K(theta))`.
@@ -288,7 +255,7 @@ pub fn analyze(
         closed_loop_damping: Vec::with_capacity(nt),
         open_loop_mode_hz: Vec::with_capacity(nt),
         open_loop_damping: Vec::with_capacity(nt),
-        controller_order: sl.controllers[0].nx(),
+        controller_order: sl.controller.order(),
         notes: Vec::new(),
         sweeps: Vec::with_capacity(nt),
     };
@@ -429,11 +396,11 @@ mod tests {
         let p = sl.plant_at(&[t]).unwrap();
         let k = sl.controller_at(&[t]).unwrap();
         // the vertex interpolation is the affine one
-        let p0 = &sl.plants[0];
-        let p1 = &sl.plants[1];
+        let p0 = &sl.plant.vertices[0];
+        let p1 = &sl.plant.vertices[1];
         assert!((&p.a - (&p0.a * 0.7 + &p1.a * 0.3)).amax() < 1e-14);
         // independent route: [A + B2 DK C2, B2 CK; BK C2, AK] with w -> z channels
-        let (nw, nz, n) = (sl.nw, sl.nz, p.nx());
+        let (nw, nz, n) = (sl.nw(), sl.nz(), p.nx());
         let b1 = p.b.columns(0, nw).into_owned();
         let b2 = p.b.columns(nw, 1).into_owned();
         let c1 = p.c.rows(0, nz).into_owned();

@@ -83,11 +83,10 @@ use std::time::Instant;
 use nalgebra::DMatrix;
 
 use crate::error::{Error, Result};
-pub use crate::interconnect::{
-    box_corner, box_weights, GeneralizedPlant, PlantMatrices, PlantVertex,
-};
+pub use crate::interconnect::{GeneralizedPlant, PlantMatrices, PlantVertex};
+pub use crate::lpv::VertexSystem;
 pub use crate::lti::linalg::{eigenvalues_sym, max_abs, null_space};
-use crate::lti::StateSpace;
+use crate::lti::{lft_lower, StateSpace};
 use crate::sdp::SdpSettings;
 
 pub mod backoff;
@@ -107,50 +106,11 @@ pub use reconstruct::{factor_coupling, reconstruct, Reconstruction};
 pub use report::SolveReport;
 
 /// A gain-scheduled controller: vertex controllers (inputs y, output u) interpolated
-/// multilinearly over the box.
-#[derive(Debug, Clone, PartialEq)]
-pub struct LpvController {
-    pub bounds: Vec<[f64; 2]>,
-    pub vertices: Vec<StateSpace>,
-}
+/// multilinearly over the box, [`VertexSystem::at`].
+pub type LpvController = VertexSystem;
 
-impl LpvController {
-    /// Controller order.
-    pub fn order(&self) -> usize {
-        self.vertices[0].nx()
-    }
-    /// The frozen controller `K(theta)`; theta outside the box is refused.
-    pub fn at(&self, theta: &[f64]) -> Result<StateSpace> {
-        let w = box_weights(&self.bounds, theta)?;
-        let k0 = &self.vertices[0];
-        let mut a = DMatrix::zeros(k0.nx(), k0.nx());
-        let mut b = DMatrix::zeros(k0.nx(), k0.nu());
-        let mut c = DMatrix::zeros(k0.ny(), k0.nx());
-        let mut d = DMatrix::zeros(k0.ny(), k0.nu());
-        for (wi, k) in w.iter().zip(&self.vertices) {
-            a += &k.a * *wi;
-            b += &k.b * *wi;
-            c += &k.c * *wi;
-            d += &k.d * *wi;
-        }
-        StateSpace::new(a, b, c, d)
-    }
-    /// Fastest controller pole magnitude (rad/s) over the vertices.
-    pub fn fastest_pole(&self) -> f64 {
-        self.vertices
-            .iter()
-            .flat_map(|k| k.poles())
-            .map(|p| p.norm())
-            .fold(0.0, f64::max)
-    }
-}
-
-/// Closed loop of a plant (with `D22 = 0`) and a controller `u = K y`, from `w` to `z`:
-///
-/// ```text
-/// A_cl = [A + B2 D_K C2, B2 C_K; B_K C2, A_K]    B_cl = [B1 + B2 D_K D21; B_K D21]
-/// C_cl = [C1 + D12 D_K C2, D12 C_K]              D_cl = D11 + D12 D_K D21
-/// ```
+/// Closed loop of a plant (with `D22 = 0`) and a controller `u = K y`, from `w` to `z`: the
+/// lower LFT [`lft_lower`] (formula there).
 pub fn closed_loop(p: &PlantMatrices, k: &StateSpace) -> Result<StateSpace> {
     if max_abs(&p.d22) != 0.0 {
         return Err(Error::invalid("D22", "closed_loop needs D22 = 0"));
@@ -162,26 +122,7 @@ pub fn closed_loop(p: &PlantMatrices, k: &StateSpace) -> Result<StateSpace> {
             format!("{} inputs, {} outputs", k.nu(), k.ny()),
         ));
     }
-    let n = p.a.nrows();
-    let nk = k.nx();
-    let mut a = DMatrix::zeros(n + nk, n + nk);
-    a.view_mut((0, 0), (n, n))
-        .copy_from(&(&p.a + &p.b2 * &k.d * &p.c2));
-    a.view_mut((0, n), (n, nk)).copy_from(&(&p.b2 * &k.c));
-    a.view_mut((n, 0), (nk, n)).copy_from(&(&k.b * &p.c2));
-    a.view_mut((n, n), (nk, nk)).copy_from(&k.a);
-    let nw = p.b1.ncols();
-    let mut b = DMatrix::zeros(n + nk, nw);
-    b.view_mut((0, 0), (n, nw))
-        .copy_from(&(&p.b1 + &p.b2 * &k.d * &p.d21));
-    b.view_mut((n, 0), (nk, nw)).copy_from(&(&k.b * &p.d21));
-    let nz = p.c1.nrows();
-    let mut c = DMatrix::zeros(nz, n + nk);
-    c.view_mut((0, 0), (nz, n))
-        .copy_from(&(&p.c1 + &p.d12 * &k.d * &p.c2));
-    c.view_mut((0, n), (nz, nk)).copy_from(&(&p.d12 * &k.c));
-    let d = &p.d11 + &p.d12 * &k.d * &p.d21;
-    StateSpace::new(a, b, c, d)
+    lft_lower(&p.system()?, k)
 }
 
 /// Options of [`synthesize`].
@@ -357,6 +298,12 @@ pub fn synthesize_and_certify(
 mod tests {
     use super::*;
 
+    use crate::lpv::ParameterBox;
+
+    fn unit_box() -> ParameterBox {
+        ParameterBox::unnamed(&[[0.0, 1.0]]).unwrap()
+    }
+
     fn single_thread() {
         // SAFETY: tests set the same value; OpenBLAS reads it once at first use.
         unsafe { std::env::set_var("OPENBLAS_NUM_THREADS", "1") };
@@ -401,36 +348,27 @@ mod tests {
         };
         let mut other = base.clone();
         other.b2[(0, 0)] = 2.0;
-        let e = GeneralizedPlant::new(vec![[0.0, 1.0]], vec![base.clone(), other]).unwrap_err();
+        let e = GeneralizedPlant::new(unit_box(), vec![base.clone(), other]).unwrap_err();
         assert!(
             e.to_string().contains("B2") && e.to_string().contains("depends"),
             "{e}"
         );
         let mut other = base.clone();
         other.d21[(0, 0)] = 3.0;
-        let e = GeneralizedPlant::new(vec![[0.0, 1.0]], vec![base.clone(), other]).unwrap_err();
+        let e = GeneralizedPlant::new(unit_box(), vec![base.clone(), other]).unwrap_err();
         assert!(e.to_string().contains("D21"), "{e}");
         let mut other = base.clone();
         other.d22[(0, 0)] = 0.1;
-        let e = GeneralizedPlant::new(vec![[0.0, 1.0]], vec![base.clone(), other]).unwrap_err();
+        let e = GeneralizedPlant::new(unit_box(), vec![base.clone(), other]).unwrap_err();
         assert!(e.to_string().contains("D22"), "{e}");
-        let e = GeneralizedPlant::new(vec![], vec![base.clone()]).unwrap_err();
+        let e = GeneralizedPlant::new(ParameterBox::unnamed(&[]).unwrap(), vec![base.clone()])
+            .unwrap_err();
         assert!(e.to_string().contains("empty"), "{e}");
-        let e = GeneralizedPlant::new(vec![[1.0, 1.0]], vec![base.clone(), base]).unwrap_err();
+        let e = GeneralizedPlant::new(
+            ParameterBox::unnamed(&[[1.0, 1.0]]).unwrap(),
+            vec![base.clone(), base],
+        )
+        .unwrap_err();
         assert!(e.to_string().contains("parameter box"), "{e}");
-    }
-
-    #[test]
-    fn box_weights_are_multilinear() {
-        let b = [[0.0, 10.0], [1.0, 3.0]];
-        let w = box_weights(&b, &[2.5, 2.0]).unwrap();
-        assert_eq!(box_corner(&b, 3), vec![10.0, 3.0]);
-        assert!(box_weights(&b, &[10.5, 2.0]).is_err());
-        assert!(box_weights(&b, &[f64::NAN, 2.0]).is_err());
-        assert!(box_weights(&b, &[1.0]).is_err());
-        let expect = [0.75 * 0.5, 0.25 * 0.5, 0.75 * 0.5, 0.25 * 0.5];
-        for (a, e) in w.iter().zip(expect) {
-            assert!((a - e).abs() < 1e-15);
-        }
     }
 }

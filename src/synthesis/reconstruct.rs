@@ -70,10 +70,7 @@ pub fn reconstruct(p: &GeneralizedPlant, b: &Backoff) -> Result<Reconstruction> 
         ks.push(StateSpace::new(ak, bk, ck, dk.clone())?);
     }
     Ok(Reconstruction {
-        controller: LpvController {
-            bounds: p.bounds.clone(),
-            vertices: ks,
-        },
+        controller: LpvController::new(p.parameters.clone(), ks)?,
         cond_m,
         cond_n,
     })
