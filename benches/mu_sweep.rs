@@ -18,8 +18,8 @@ use hyperlpv::analysis::{
     default_grid, mu_sweep_ss, mu_upper, Block, BlockStructure, MuSweep, MuSweepOptions,
     MuUpperOptions,
 };
-use hyperlpv::cli::synth::{load_setup, run_design};
 use hyperlpv::controller::ControllerFile;
+use hyperlpv::design::{load_setup, run_design};
 use hyperlpv::lti::StateSpace;
 use hyperlpv::study::ScheduledLoop;
 use nalgebra::DMatrix;

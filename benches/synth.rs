@@ -9,7 +9,7 @@
 
 use std::time::Instant;
 
-use hyperlpv::cli::synth::{load_setup, run_design};
+use hyperlpv::design::{load_setup, run_design};
 
 fn main() {
     // SAFETY: set before the first BLAS call (Sdp::solve also forces one BLAS thread).

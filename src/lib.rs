@@ -21,6 +21,9 @@ pub mod analysis;
 #[cfg(feature = "cli")]
 pub mod cli;
 pub mod controller;
+#[cfg(feature = "sdp")]
+pub mod design;
+pub mod files;
 pub mod interconnect;
 #[cfg(all(feature = "sdp", feature = "report"))]
 pub mod report;

@@ -1,7 +1,7 @@
 //! `hyperlpv synth` design-file refusals (no solver runs).
-#![cfg(feature = "cli")]
+#![cfg(feature = "sdp")]
 
-use hyperlpv::cli::synth::DesignConfig;
+use hyperlpv::design::DesignConfig;
 
 fn refused(text: &str, key: &str) {
     let e = DesignConfig::from_toml(text)
@@ -65,4 +65,29 @@ fn bad_configs_are_refused_naming_the_key() {
         "rigid_synthesis_model = \"full\"\n",
         "rigid_synthesis_model",
     );
+}
+
+#[test]
+fn example_design_file_spells_out_the_defaults() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/design.toml");
+    let text = std::fs::read_to_string(path).unwrap();
+    let from_file = DesignConfig::from_toml(&text).unwrap().setup().unwrap();
+    let default = DesignConfig::default().setup().unwrap();
+    assert_eq!(format!("{from_file:?}"), format!("{default:?}"));
+    // every top-level key of the design file appears in the example
+    for key in [
+        "rigid_synthesis_model",
+        "temperature_range",
+        "pole_region",
+        "disk_radius_rad_s",
+        "backoff",
+        "kappa",
+        "grid_points",
+        "method",
+        "[uncertainty]",
+        "[weights]",
+        "[desired]",
+    ] {
+        assert!(text.contains(key), "examples/design.toml lacks {key}");
+    }
 }

@@ -5,8 +5,8 @@
 use std::path::PathBuf;
 use std::process::Command;
 
-use hyperlpv::cli::synth::{load_setup, run_design};
 use hyperlpv::controller::ControllerFile;
+use hyperlpv::design::{load_setup, run_design};
 
 fn single_thread() {
     // SAFETY: every test sets the same value before the first BLAS call.
@@ -31,7 +31,7 @@ fn default_design_meets_the_acceptance_criteria_and_runs_are_byte_identical() {
     let s = &o.design.synthesis;
     let gc = o.design.certificate.gamma;
     let eps = setup.options.backoff;
-    eprintln!("{}", hyperlpv::cli::synth::summary(&o));
+    eprintln!("{}", hyperlpv::design::summary(&o));
     assert!(s.gamma_opt <= gc * (1.0 + 1e-9), "{} > {gc}", s.gamma_opt);
     assert!(
         gc <= (1.0 + eps) * s.gamma_opt * (1.0 + 1e-3),

@@ -6,7 +6,7 @@
 //! NumericalError and records the first attempt, which the synthesis log and summary show.
 #![cfg(feature = "cli")]
 
-use hyperlpv::cli::synth::{run_design, DesignConfig};
+use hyperlpv::design::{run_design, DesignConfig};
 use hyperlpv::sdp::SdpStatus;
 
 #[test]
@@ -19,7 +19,7 @@ fn four_state_design_synthesizes_and_certifies() {
         .setup()
         .unwrap();
     let o = run_design(&setup, &mut |s| eprintln!("{s}")).unwrap();
-    eprintln!("{}", hyperlpv::cli::synth::summary(&o));
+    eprintln!("{}", hyperlpv::design::summary(&o));
     let s = &o.design.synthesis;
     let gc = o.design.certificate.gamma;
     let eps = setup.options.backoff;

@@ -3,12 +3,9 @@
 
 use std::path::PathBuf;
 
-use crate::controller::ControllerFile;
-use crate::error::{Error, Result};
-use crate::study::{analyze, Analysis, AnalyzeOptions, ScheduledLoop};
-
-/// Default controller file written by `hyperlpv synth`.
-pub const DEFAULT_CONTROLLER: &str = "target/controller.json";
+use super::{analyze_with_progress, DEFAULT_CONTROLLER};
+use crate::error::Result;
+use crate::study::{open_controller, AnalyzeOptions};
 
 /// Arguments of `hyperlpv analyze`.
 #[derive(Debug, clap::Args)]
@@ -24,45 +21,10 @@ pub struct AnalyzeArgs {
     pub coarse: bool,
 }
 
-/// Read and open a controller file, with a hint when it is missing.
-pub fn open_controller(path: &PathBuf) -> Result<ScheduledLoop> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::Io {
-        path: path.display().to_string(),
-        reason: format!("{e} (run `hyperlpv synth` first, or pass --controller FILE)"),
-    })?;
-    ScheduledLoop::new(ControllerFile::from_json(&text)?)
-}
-
-/// The analysis options for `coarse` or the full SPEC 4 grids.
-pub fn options(coarse: bool) -> Result<AnalyzeOptions> {
-    let mut o = AnalyzeOptions::default();
-    if coarse {
-        o.temperatures = vec![0.0, 2500.0, 5000.0];
-        o.grid = crate::analysis::log_grid(1e-2, 1e3, 60)?;
-    }
-    Ok(o)
-}
-
-/// Run the analysis with progress lines on stderr.
-pub fn run_analysis(sl: &ScheduledLoop, opts: &AnalyzeOptions) -> Result<Analysis> {
-    let start = std::time::Instant::now();
-    eprintln!(
-        "mu sweeps at {} temperatures ({} frequencies each, plus refinement) ...",
-        opts.temperatures.len(),
-        opts.grid.len()
-    );
-    analyze(sl, opts, |done, total, t| {
-        eprintln!(
-            "[{done}/{total}] mu sweep at T = {t} degF done ({:.1} s)",
-            start.elapsed().as_secs_f64()
-        );
-    })
-}
-
 /// Run `hyperlpv analyze`.
 pub fn run(args: AnalyzeArgs) -> Result<()> {
     let sl = open_controller(&args.controller)?;
-    let a = run_analysis(&sl, &options(args.coarse)?)?;
+    let a = analyze_with_progress(&sl, &AnalyzeOptions::with_grids(args.coarse)?)?;
     if args.json {
         println!(
             "{}",

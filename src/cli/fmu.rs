@@ -329,7 +329,8 @@ fn utc_now() -> String {
 /// `controller.json` beside the output FMU, and return its bytes.
 #[cfg(feature = "sdp")]
 fn synthesize(out: &Path, config: Option<&Path>) -> Result<Vec<u8>> {
-    use crate::cli::synth::{load_setup, run_design, summary, write_atomically};
+    use crate::design::{load_setup, run_design, summary};
+    use crate::files::write_atomically;
     let setup = load_setup(config)?;
     let t0 = std::time::Instant::now();
     let mut log = |s: &str| eprintln!("[{:7.2} s] {s}", t0.elapsed().as_secs_f64());

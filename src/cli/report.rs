@@ -2,8 +2,9 @@
 
 use std::path::PathBuf;
 
-use crate::cli::analyze::{open_controller, options, run_analysis, DEFAULT_CONTROLLER};
+use super::{analyze_with_progress, DEFAULT_CONTROLLER};
 use crate::error::Result;
+use crate::study::{open_controller, AnalyzeOptions};
 
 /// Arguments of `hyperlpv report`.
 #[derive(Debug, clap::Args)]
@@ -22,7 +23,7 @@ pub struct ReportArgs {
 /// Run `hyperlpv report`.
 pub fn run(args: ReportArgs) -> Result<()> {
     let sl = open_controller(&args.controller)?;
-    let a = run_analysis(&sl, &options(args.coarse)?)?;
+    let a = analyze_with_progress(&sl, &AnalyzeOptions::with_grids(args.coarse)?)?;
     let s = crate::report::generate(&args.out, &sl, &a)?;
     println!("| item | seed value | this project |");
     println!("|---|---|---|");

@@ -4,6 +4,7 @@
 
 pub mod desired;
 pub mod elastic;
+pub mod overview;
 pub mod rigid;
 pub mod uncertainty;
 pub mod weights;

@@ -6,7 +6,10 @@
 //! and controller at any T are the multilinear (here affine) interpolation of the vertices,
 //! exactly; the closed loop is the lower LFT `M(T) = F_l(P(T), K(T))`.
 
+pub mod open;
 pub mod trajectory;
+
+pub use open::open_controller;
 
 use nalgebra::DMatrix;
 use serde::Serialize;

@@ -1,0 +1,265 @@
+//! The design file: a TOML description of a synthesis run, validated into a [`DesignSetup`].
+//!
+//! Every key is optional (the default is the project's default design, `examples/design.toml`
+//! lists them all) and unknown keys are refused. Every refusal names the key:
+//!
+//! ```toml
+//! rigid_synthesis_model = "short_period"   # or "four_state" (V, alpha, theta, q)
+//! temperature_range = [0.0, 5000.0]        # degF, the parameter box
+//! pole_region = true                       # false switches the disk constraint off
+//! disk_radius_rad_s = 1.0e4
+//! backoff = 0.05                           # eps of the re-solve at (1 + eps) gamma_opt
+//! kappa = 1.0e4                            # X, Y <= kappa I in the back-off problem
+//! grid_points = 51                         # frozen-T verification grid
+//! method = "decoupled"                     # or "joint" (change of variables throughout)
+//! [uncertainty]
+//! damping = 0.20                           # on r(T)
+//! frequency = 0.05                         # on i(T)
+//! mode_shape = 0.05                        # W_c
+//! [weights]
+//! w_n = 0.01
+//! w_p = { zeros = [-100.0, -0.01], poles = [-1.0, -1.0], gain = 1.0 }
+//! w_k = { zeros = [-25.0, -1.0], poles = [-1000.0, -0.03], gain = 100.0 }
+//! [desired]
+//! frequency_hz = 2.6
+//! damping = 0.23
+//! ```
+
+use std::path::Path;
+
+use serde::Deserialize;
+
+use crate::error::{Error, Result};
+use crate::interconnect::PlantDesign;
+use crate::model::{DesiredMode, HypersonicModel, RigidModel, UncertaintyLevels, Weights, Zpk};
+use crate::synthesis::SynthesisOptions;
+
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct UncertaintyCfg {
+    damping: Option<f64>,
+    frequency: Option<f64>,
+    mode_shape: Option<f64>,
+}
+
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct WeightsCfg {
+    w_n: Option<f64>,
+    w_p: Option<Zpk>,
+    w_k: Option<Zpk>,
+}
+
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct DesiredCfg {
+    frequency_hz: Option<f64>,
+    damping: Option<f64>,
+}
+
+/// The design file as parsed (every key optional; the defaults are the default design).
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DesignConfig {
+    rigid_synthesis_model: Option<String>,
+    temperature_range: Option<[f64; 2]>,
+    pole_region: Option<bool>,
+    disk_radius_rad_s: Option<f64>,
+    backoff: Option<f64>,
+    kappa: Option<f64>,
+    grid_points: Option<usize>,
+    method: Option<String>,
+    #[serde(default)]
+    uncertainty: UncertaintyCfg,
+    #[serde(default)]
+    weights: WeightsCfg,
+    #[serde(default)]
+    desired: DesiredCfg,
+}
+
+/// A validated design: the plant description and the synthesis options.
+#[derive(Debug, Clone)]
+pub struct DesignSetup {
+    /// The vehicle model, rigid synthesis model and parameter box of the generalized plant.
+    pub plant: PlantDesign,
+    /// Method, back-off, disk radius and solver bounds of the synthesis.
+    pub options: SynthesisOptions,
+    /// The temperature box (degF).
+    pub temperature_range: [f64; 2],
+    /// Number of frozen temperatures of the verification grid (>= 2).
+    pub grid_points: usize,
+}
+
+fn nonneg(key: &str, v: Option<f64>, default: f64) -> Result<f64> {
+    let v = v.unwrap_or(default);
+    if !v.is_finite() || v < 0.0 {
+        return Err(Error::invalid(
+            key,
+            format!("must be finite and >= 0, got {v}"),
+        ));
+    }
+    Ok(v)
+}
+
+fn positive(key: &str, v: Option<f64>, default: f64) -> Result<f64> {
+    let v = v.unwrap_or(default);
+    if !v.is_finite() || v <= 0.0 {
+        return Err(Error::invalid(
+            key,
+            format!("must be finite and > 0, got {v}"),
+        ));
+    }
+    Ok(v)
+}
+
+fn zpk(key: &str, z: Option<Zpk>, default: Zpk) -> Result<Zpk> {
+    let z = z.unwrap_or(default);
+    for (part, vals) in [("zeros", &z.zeros), ("poles", &z.poles)] {
+        if let Some(v) = vals.iter().find(|v| !v.is_finite()) {
+            return Err(Error::invalid(
+                format!("{key}.{part}"),
+                format!("non-finite value {v}"),
+            ));
+        }
+    }
+    if !z.gain.is_finite() {
+        return Err(Error::invalid(
+            format!("{key}.gain"),
+            format!("non-finite value {}", z.gain),
+        ));
+    }
+    if let Some(p) = z.poles.iter().find(|p| **p >= 0.0) {
+        return Err(Error::invalid(
+            format!("{key}.poles"),
+            format!("weights must be stable, got a pole at {p}"),
+        ));
+    }
+    z.tf(key)?;
+    Ok(z)
+}
+
+impl DesignConfig {
+    /// Parse TOML text (unknown keys refused).
+    pub fn from_toml(text: &str) -> Result<Self> {
+        toml::from_str(text).map_err(|e| Error::invalid("design config", e.to_string()))
+    }
+
+    /// Validate every value, naming the key, and build the setup.
+    pub fn setup(&self) -> Result<DesignSetup> {
+        let rigid = match self
+            .rigid_synthesis_model
+            .as_deref()
+            .unwrap_or("short_period")
+        {
+            "short_period" => RigidModel::ShortPeriod,
+            "four_state" => RigidModel::FourState,
+            other => {
+                return Err(Error::invalid(
+                    "rigid_synthesis_model",
+                    format!("expected \"short_period\" or \"four_state\", got {other:?}"),
+                ))
+            }
+        };
+        let tr = self.temperature_range.unwrap_or([
+            crate::model::elastic::T_MIN_DEG_F,
+            crate::model::elastic::T_MAX_DEG_F,
+        ]);
+        if !(tr[0].is_finite() && tr[1].is_finite() && tr[0] < tr[1]) {
+            return Err(Error::invalid(
+                "temperature_range",
+                format!("empty or non-finite parameter box [{}, {}]", tr[0], tr[1]),
+            ));
+        }
+        let d = SynthesisOptions::default();
+        let disk = if self.pole_region.unwrap_or(true) {
+            Some(positive(
+                "disk_radius_rad_s",
+                self.disk_radius_rad_s,
+                d.disk_radius.unwrap_or(1e4),
+            )?)
+        } else {
+            None
+        };
+        let method = match self.method.as_deref().unwrap_or("decoupled") {
+            "decoupled" => crate::synthesis::SynthesisMethod::Decoupled,
+            "joint" => crate::synthesis::SynthesisMethod::Joint,
+            other => {
+                return Err(Error::invalid(
+                    "method",
+                    format!("expected \"decoupled\" or \"joint\", got {other:?}"),
+                ))
+            }
+        };
+        let options = SynthesisOptions {
+            method,
+            backoff: nonneg("backoff", self.backoff, d.backoff)?,
+            disk_radius: disk,
+            kappa: positive("kappa", self.kappa, d.kappa)?,
+            ..d
+        };
+        let grid_points = self.grid_points.unwrap_or(51);
+        if grid_points < 2 {
+            return Err(Error::invalid(
+                "grid_points",
+                format!("need >= 2, got {grid_points}"),
+            ));
+        }
+        let du = UncertaintyLevels::default();
+        let uncertainty = UncertaintyLevels {
+            damping: nonneg("uncertainty.damping", self.uncertainty.damping, du.damping)?,
+            frequency: nonneg(
+                "uncertainty.frequency",
+                self.uncertainty.frequency,
+                du.frequency,
+            )?,
+            mode_shape: nonneg(
+                "uncertainty.mode_shape",
+                self.uncertainty.mode_shape,
+                du.mode_shape,
+            )?,
+        };
+        let dw = Weights::default();
+        let weights = Weights {
+            w_p: zpk("weights.w_p", self.weights.w_p.clone(), dw.w_p)?,
+            w_k: zpk("weights.w_k", self.weights.w_k.clone(), dw.w_k)?,
+            w_n: positive("weights.w_n", self.weights.w_n, dw.w_n)?,
+        };
+        let dd = DesiredMode::default();
+        let desired = DesiredMode {
+            frequency_hz: positive(
+                "desired.frequency_hz",
+                self.desired.frequency_hz,
+                dd.frequency_hz,
+            )?,
+            damping: positive("desired.damping", self.desired.damping, dd.damping)?,
+        };
+        desired
+            .validate()
+            .map_err(|e| Error::invalid("desired", e.to_string()))?;
+        let model = HypersonicModel {
+            uncertainty,
+            weights,
+            desired,
+            ..HypersonicModel::default()
+        };
+        Ok(DesignSetup {
+            plant: PlantDesign {
+                model,
+                rigid,
+                bounds: tr,
+            },
+            options,
+            temperature_range: tr,
+            grid_points,
+        })
+    }
+}
+
+/// Read and validate the design file (or the defaults when `config` is `None`).
+pub fn load_setup(config: Option<&Path>) -> Result<DesignSetup> {
+    let cfg = match config {
+        None => DesignConfig::default(),
+        Some(p) => DesignConfig::from_toml(&crate::files::read_to_string(p, "")?)?,
+    };
+    cfg.setup()
+}

@@ -1,0 +1,81 @@
+//! A certified design as a controller file (docs/controller-file.md): the vertex controllers,
+//! the generalized plant at each vertex, the channel names and every design choice.
+
+use crate::controller::{
+    to_rows, ControllerFile, ControllerMatrices, Design, GeneralizedPlantMatrices, Vertex,
+    FORMAT_VERSION,
+};
+use crate::error::Result;
+use crate::interconnect::{GeneralizedPlant, PlantMatrices, U_NAMES, W_NAMES, Y_NAMES, Z_NAMES};
+use crate::synthesis::CertifiedDesign;
+
+use super::config::DesignSetup;
+
+fn gp_rows(p: &PlantMatrices) -> GeneralizedPlantMatrices {
+    GeneralizedPlantMatrices {
+        A: to_rows(&p.a),
+        B1: to_rows(&p.b1),
+        B2: to_rows(&p.b2),
+        C1: to_rows(&p.c1),
+        C2: to_rows(&p.c2),
+        D11: to_rows(&p.d11),
+        D12: to_rows(&p.d12),
+        D21: to_rows(&p.d21),
+        D22: to_rows(&p.d22),
+    }
+}
+
+/// The controller file of a certified design of `setup` on the plant `p`, validated.
+pub fn controller_file(
+    setup: &DesignSetup,
+    p: &GeneralizedPlant,
+    design: &CertifiedDesign,
+) -> Result<ControllerFile> {
+    let syn = &design.synthesis;
+    let m = &setup.plant.model;
+    let wp = m.weights.w_p.tf("w_p")?;
+    let wk = m.weights.w_k.tf("w_k")?;
+    let vertices = (0..p.vertices.len())
+        .map(|i| {
+            let k = &syn.controller.vertices[i];
+            Vertex {
+                parameters: p.vertices[i].parameters.clone(),
+                controller: ControllerMatrices {
+                    A: to_rows(&k.a),
+                    B: to_rows(&k.b),
+                    C: to_rows(&k.c),
+                    D: to_rows(&k.d),
+                },
+                generalized_plant: gp_rows(&p.vertex_matrices(i)),
+            }
+        })
+        .collect();
+    let names = |n: &[&str]| n.iter().map(|s| s.to_string()).collect();
+    let file = ControllerFile {
+        format_version: FORMAT_VERSION,
+        gamma: syn.gamma_opt,
+        gamma_certified: design.certificate.gamma,
+        parameter_names: vec![crate::model::elastic::TEMPERATURE.to_string()],
+        parameter_bounds: vec![setup.temperature_range],
+        vertices,
+        w_names: names(&W_NAMES),
+        z_names: names(&Z_NAMES),
+        y_names: names(&Y_NAMES),
+        u_names: names(&U_NAMES),
+        design: Design {
+            w_p: (wp.num.clone(), wp.den.clone()),
+            w_k: (wk.num.clone(), wk.den.clone()),
+            damping_uncertainty: m.uncertainty.damping,
+            frequency_uncertainty: m.uncertainty.frequency,
+            w_c: m.uncertainty.mode_shape,
+            w_n: m.weights.w_n,
+            desired_frequency_hz: m.desired.frequency_hz,
+            desired_damping: m.desired.damping,
+            rigid_synthesis_model: setup.plant.rigid.name().to_string(),
+            disk_radius_rad_s: setup.options.disk_radius,
+            backoff: setup.options.backoff,
+        },
+    };
+    file.validate()?;
+    Ok(file)
+}

@@ -1,0 +1,181 @@
+//! The synthesis pipeline of a design: generalized plant -> synthesis and certificate
+//! (docs/synthesis.md) -> frozen-temperature verification -> controller file. A controller file
+//! comes out only when every stage checks.
+
+use std::time::Instant;
+
+use crate::controller::ControllerFile;
+use crate::error::{Error, Result};
+use crate::interconnect::{plant_at_unscaled, PlantDesign, SynthesisPlant};
+use crate::model::RigidModel;
+use crate::synthesis::{
+    closed_loop, frozen_grid, synthesize_and_certify, CertifiedDesign, FrozenPoint,
+};
+
+use super::config::DesignSetup;
+use super::export::controller_file;
+
+/// The frozen-temperature verification of a certified design (docs/synthesis.md).
+#[derive(Debug, Clone)]
+pub struct Verification {
+    /// Frozen closed loops of the synthesis model on the verification grid.
+    pub grid: Vec<FrozenPoint>,
+    /// Largest frozen-temperature H-infinity norm on the grid.
+    pub max_frozen_hinf: f64,
+    /// Largest closed-loop real part over the grid, synthesis model.
+    pub max_real_synthesis: f64,
+    /// Largest closed-loop real part over the grid with the 4-state rigid body.
+    pub max_real_four_state: f64,
+    /// Largest |pole| of the vertex controllers (rad/s).
+    pub fastest_controller_pole: f64,
+}
+
+/// Outcome of a certified run.
+#[derive(Debug, Clone)]
+pub struct RunOutcome {
+    /// The controller file (validated).
+    pub file: ControllerFile,
+    /// Synthesis and certificate.
+    pub design: CertifiedDesign,
+    /// Frozen-temperature checks.
+    pub verification: Verification,
+    /// Wall time of the whole run (s).
+    pub elapsed_s: f64,
+}
+
+/// Synthesize, certify and verify a design; returns the controller file contents only if
+/// everything checks.
+pub fn run_design(setup: &DesignSetup, log: &mut dyn FnMut(&str)) -> Result<RunOutcome> {
+    let t0 = Instant::now();
+    log(&format!(
+        "assembling the generalized plant ({} rigid model)",
+        setup.plant.rigid.name()
+    ));
+    let sp = SynthesisPlant::new(&setup.plant)?;
+    let p = &sp.plant;
+    log(&format!(
+        "plant: {} states, {} w, {} z, {} y, {} u, {} vertices",
+        p.nx(),
+        p.nw(),
+        p.nz(),
+        p.ny(),
+        p.nu(),
+        p.vertices.len()
+    ));
+    let design = synthesize_and_certify(p, &setup.options, log)
+        .map_err(|e| with_model_context(e, setup.plant.rigid, p.nx()))?;
+    let verification = verify(setup, &sp, &design, log)?;
+    let file = controller_file(setup, p, &design)?;
+    Ok(RunOutcome {
+        file,
+        design,
+        verification,
+        elapsed_s: t0.elapsed().as_secs_f64(),
+    })
+}
+
+/// Name the synthesis model in a solver or numerical failure.
+fn with_model_context(e: Error, rigid: RigidModel, nx: usize) -> Error {
+    let rigid_name = rigid.name();
+    match e {
+        Error::Solver {
+            problem,
+            status,
+            primal_residual,
+            dual_residual,
+            iterations,
+        } => Error::Solver {
+            problem: format!("{problem} ({rigid_name} synthesis model, {nx} states)"),
+            status,
+            primal_residual,
+            dual_residual,
+            iterations,
+        },
+        Error::Numerical { routine, reason } => Error::Numerical {
+            routine: format!("{routine} ({rigid_name} synthesis model)"),
+            reason,
+        },
+        other => other,
+    }
+}
+
+/// The verification temperatures: `grid_points` equally spaced over the box.
+fn verification_temperatures(setup: &DesignSetup) -> Vec<Vec<f64>> {
+    let [lo, hi] = setup.temperature_range;
+    let n = setup.grid_points;
+    (0..n)
+        .map(|k| vec![lo + (hi - lo) * k as f64 / (n - 1) as f64])
+        .collect()
+}
+
+/// Frozen-temperature checks of the certified controller: every frozen closed loop of the
+/// synthesis model is stable with a norm <= gamma_certified, and so is every closed loop with
+/// the 4-state rigid body (V, alpha, theta, q), which the synthesis model leaves out
+/// (docs/synthesis.md).
+fn verify(
+    setup: &DesignSetup,
+    sp: &SynthesisPlant,
+    design: &CertifiedDesign,
+    log: &mut dyn FnMut(&str),
+) -> Result<Verification> {
+    let controller = &design.synthesis.controller;
+    let gc = design.certificate.gamma;
+    let temps = verification_temperatures(setup);
+    log(&format!(
+        "verification: frozen-T closed loops on {} temperatures",
+        temps.len()
+    ));
+    let grid = frozen_grid(controller, &temps, |t| sp.plant_at(t[0]))?;
+    let max_frozen_hinf = grid.iter().map(|g| g.hinf).fold(0.0, f64::max);
+    let max_real_synthesis = grid
+        .iter()
+        .map(|g| g.spectral_abscissa)
+        .fold(f64::NEG_INFINITY, f64::max);
+    for g in &grid {
+        if g.spectral_abscissa.is_nan() || g.spectral_abscissa >= 0.0 {
+            return Err(Error::numerical(
+                "verification",
+                format!(
+                    "closed loop (synthesis model) unstable at T = {} (max Re = {:e})",
+                    g.theta[0], g.spectral_abscissa
+                ),
+            ));
+        }
+        if g.hinf > gc * (1.0 + 1e-6) {
+            return Err(Error::numerical(
+                "verification",
+                format!(
+                    "frozen H-infinity norm {} at T = {} exceeds gamma_certified {gc}",
+                    g.hinf, g.theta[0]
+                ),
+            ));
+        }
+    }
+    let four = PlantDesign {
+        rigid: RigidModel::FourState,
+        ..setup.plant.clone()
+    };
+    let mut max_real_four_state = f64::NEG_INFINITY;
+    for th in &temps {
+        let pl = plant_at_unscaled(&four, th[0])?;
+        let cl = closed_loop(&pl, &controller.at(th)?)?;
+        let sa = cl.spectral_abscissa();
+        max_real_four_state = max_real_four_state.max(sa);
+        if sa.is_nan() || sa >= 0.0 {
+            return Err(Error::numerical(
+                "verification",
+                format!(
+                    "closed loop with the 4-state rigid body unstable at T = {} (max Re = {sa:e})",
+                    th[0]
+                ),
+            ));
+        }
+    }
+    Ok(Verification {
+        grid,
+        max_frozen_hinf,
+        max_real_synthesis,
+        max_real_four_state,
+        fastest_controller_pole: controller.fastest_pole(),
+    })
+}

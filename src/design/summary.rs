@@ -1,0 +1,65 @@
+//! The text summary of a certified run (what `hyperlpv synth` prints): bounds, certificate,
+//! verification and every solver status, so nothing the solver said is swallowed.
+
+use super::pipeline::RunOutcome;
+
+/// The summary table of a certified run, one row per number.
+pub fn summary(o: &RunOutcome) -> String {
+    let s = &o.design.synthesis;
+    let c = &o.design.certificate;
+    let v = &o.verification;
+    let mut t = String::new();
+    let mut row = |k: &str, val: String| t.push_str(&format!("  {k:<44} {val}\n"));
+    row(
+        "gamma_opt (synthesis LMI bound)",
+        format!("{:.6}", s.gamma_opt),
+    );
+    row(
+        "gamma after back-off (synthesis bound)",
+        format!("{:.6}  (t = {:.3e})", s.gamma_backoff, s.t_backoff),
+    );
+    row(
+        "gamma_certified (closed-loop LMI, checked)",
+        format!("{:.6}", c.gamma),
+    );
+    row(
+        "max frozen-T H-inf norm on the grid",
+        format!("{:.6}  ({} temperatures)", v.max_frozen_hinf, v.grid.len()),
+    );
+    row(
+        "closed-loop max Re, synthesis model",
+        format!("{:.4e}", v.max_real_synthesis),
+    );
+    row(
+        "closed-loop max Re, 4-state rigid body",
+        format!("{:.4e}", v.max_real_four_state),
+    );
+    row("controller order", format!("{}", s.controller.order()));
+    row(
+        "fastest controller pole (rad/s)",
+        format!("{:.4e}", v.fastest_controller_pole),
+    );
+    row(
+        "cond(M), cond(N)",
+        format!("{:.3e}, {:.3e}", s.cond_m, s.cond_n),
+    );
+    for r in s.solves.iter().chain(std::iter::once(&c.solve)) {
+        row(
+            &format!("solver: {}", r.problem),
+            format!(
+                "{} in {} iterations, {:.2} s (setup {:.3} s), res {:.1e}/{:.1e}{}",
+                r.status,
+                r.iterations,
+                r.solve_time_s,
+                r.setup_time_s,
+                r.primal_residual,
+                r.dual_residual,
+                r.first_attempt.map_or(String::new(), |(st, it)| format!(
+                    " (without equilibration; first attempt {st} after {it} it.)"
+                ))
+            ),
+        );
+    }
+    row("total time (s)", format!("{:.2}", o.elapsed_s));
+    t
+}
