@@ -65,10 +65,11 @@ pub struct ControllerMatrices {
     pub D: Rows,
 }
 
-/// Generalized plant at one vertex (SPEC 2.6 channels), in the synthesis coordinates.
+/// The generalized plant at one vertex as the controller file stores it (rows; SPEC 2.6
+/// channels, states in the synthesis coordinates).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[allow(non_snake_case)]
-pub struct GeneralizedPlantMatrices {
+pub struct PlantRows {
     pub A: Rows,
     pub B1: Rows,
     pub B2: Rows,
@@ -85,7 +86,7 @@ pub struct GeneralizedPlantMatrices {
 pub struct Vertex {
     pub parameters: Vec<f64>,
     pub controller: ControllerMatrices,
-    pub generalized_plant: GeneralizedPlantMatrices,
+    pub generalized_plant: PlantRows,
 }
 
 /// Every design choice the controller came from (SPEC 5). Filled by synthesis.

@@ -33,14 +33,15 @@
 use nalgebra::{DMatrix, DVector};
 
 use crate::error::{check_finite, Error, Result};
-use crate::lpv::ParameterBox;
+use crate::lpv::{Channels, ParameterBox, VertexSystem};
 use crate::lti::linalg::{hcat, max_abs, vcat};
 use crate::lti::{state_scaling, StateSpace};
 use crate::model::{HypersonicModel, RigidModel};
 
-/// The nine matrices of a generalized plant at one parameter value.
+/// The nine matrices of a generalized plant frozen at one parameter value, partitioned
+/// `[w; u] -> [z; y]` ([`FrozenPlant::system`] gives it as one system).
 #[derive(Debug, Clone, PartialEq)]
-pub struct PlantMatrices {
+pub struct FrozenPlant {
     pub a: DMatrix<f64>,
     pub b1: DMatrix<f64>,
     pub b2: DMatrix<f64>,
@@ -52,7 +53,7 @@ pub struct PlantMatrices {
     pub d22: DMatrix<f64>,
 }
 
-impl PlantMatrices {
+impl FrozenPlant {
     /// The plant as one system, inputs `[w; u]`, outputs `[z; y]`.
     pub fn system(&self) -> Result<StateSpace> {
         StateSpace::new(
@@ -94,9 +95,9 @@ impl PlantMatrices {
     }
 }
 
-/// Vertex data of a polytopic generalized plant: the parameter-dependent part.
+/// The parameter-dependent blocks `A, B1, C1, D11` of a [`GeneralizedPlant`] at one vertex.
 #[derive(Debug, Clone, PartialEq)]
-pub struct PlantVertex {
+pub struct VaryingBlocks {
     pub parameters: Vec<f64>,
     pub a: DMatrix<f64>,
     pub b1: DMatrix<f64>,
@@ -105,11 +106,13 @@ pub struct PlantVertex {
 }
 
 /// A polytopic generalized plant over a parameter box, with constant `B2, C2, D12, D21` and
-/// `D22 = 0`.
+/// `D22 = 0`: the synthesis view of a [`VertexSystem`] with a [`Channels`] partition
+/// ([`GeneralizedPlant::from_system`], [`GeneralizedPlant::to_system`]), its constant blocks
+/// split out once.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GeneralizedPlant {
     pub parameters: ParameterBox,
-    pub vertices: Vec<PlantVertex>,
+    pub vertices: Vec<VaryingBlocks>,
     pub b2: DMatrix<f64>,
     pub c2: DMatrix<f64>,
     pub d12: DMatrix<f64>,
@@ -120,7 +123,7 @@ impl GeneralizedPlant {
     /// Build from the full plant matrices at the box corners (`corners[i]` at
     /// [`ParameterBox::vertex`]`(i)`). Refuses parameter-dependent `B2, C2, D12, D21` and a
     /// nonzero `D22`, naming the matrix.
-    pub fn new(parameters: ParameterBox, corners: Vec<PlantMatrices>) -> Result<Self> {
+    pub fn new(parameters: ParameterBox, corners: Vec<FrozenPlant>) -> Result<Self> {
         parameters.require_proper()?;
         let nv = 1usize << parameters.len();
         if corners.len() != nv {
@@ -141,7 +144,7 @@ impl GeneralizedPlant {
             })?;
         }
         let first = &corners[0];
-        let dims = |c: &PlantMatrices| {
+        let dims = |c: &FrozenPlant| {
             (
                 c.a.nrows(),
                 c.b1.ncols(),
@@ -189,7 +192,7 @@ impl GeneralizedPlant {
         let vertices = corners
             .iter()
             .enumerate()
-            .map(|(i, c)| PlantVertex {
+            .map(|(i, c)| VaryingBlocks {
                 parameters: parameters.vertex(i),
                 a: c.a.clone(),
                 b1: c.b1.clone(),
@@ -209,7 +212,7 @@ impl GeneralizedPlant {
     /// Build by evaluating `plant_at(theta)` at every box corner.
     pub fn from_box<F>(parameters: ParameterBox, mut plant_at: F) -> Result<Self>
     where
-        F: FnMut(&[f64]) -> Result<PlantMatrices>,
+        F: FnMut(&[f64]) -> Result<FrozenPlant>,
     {
         parameters.require_proper()?;
         let corners = parameters
@@ -234,10 +237,49 @@ impl GeneralizedPlant {
     pub fn nz(&self) -> usize {
         self.d12.nrows()
     }
+    /// From a vertex system `[w; u] -> [z; y]` with its channel partition (refused without
+    /// one, or when the partition breaks the polytopic requirements, naming the matrix).
+    pub fn from_system(sys: &VertexSystem) -> Result<Self> {
+        let ch = sys
+            .channels
+            .as_ref()
+            .ok_or_else(|| Error::invalid("generalized plant", "no channel partition"))?;
+        let (nw, nu, nz, ny) = (ch.nw(), ch.nu(), ch.nz(), ch.ny());
+        let corners = sys
+            .vertices
+            .iter()
+            .map(|s| {
+                let blk = |m: &DMatrix<f64>, r0, c0, r, c| m.view((r0, c0), (r, c)).into_owned();
+                FrozenPlant {
+                    a: s.a.clone(),
+                    b1: blk(&s.b, 0, 0, s.nx(), nw),
+                    b2: blk(&s.b, 0, nw, s.nx(), nu),
+                    c1: blk(&s.c, 0, 0, nz, s.nx()),
+                    c2: blk(&s.c, nz, 0, ny, s.nx()),
+                    d11: blk(&s.d, 0, 0, nz, nw),
+                    d12: blk(&s.d, 0, nw, nz, nu),
+                    d21: blk(&s.d, nz, 0, ny, nw),
+                    d22: blk(&s.d, nz, nw, ny, nu),
+                }
+            })
+            .collect();
+        Self::new(sys.parameters.clone(), corners)
+    }
+    /// As a vertex system `[w; u] -> [z; y]` with the partition `channels` (names).
+    pub fn to_system(&self, channels: Channels) -> Result<VertexSystem> {
+        let vs = (0..self.vertices.len())
+            .map(|i| self.vertex_matrices(i).system())
+            .collect::<Result<Vec<_>>>()?;
+        VertexSystem::new(self.parameters.clone(), vs)?.with_channels(channels)
+    }
+    /// The SPEC 2.6 channel names of the hypersonic interconnection.
+    pub fn spec_channels() -> Channels {
+        Channels::new(&W_NAMES, &U_NAMES, &Z_NAMES, &Y_NAMES)
+    }
     /// The full matrices at vertex `i`.
-    pub fn vertex_matrices(&self, i: usize) -> PlantMatrices {
+    pub fn vertex_matrices(&self, i: usize) -> FrozenPlant {
         let v = &self.vertices[i];
-        PlantMatrices {
+        FrozenPlant {
             a: v.a.clone(),
             b1: v.b1.clone(),
             b2: self.b2.clone(),
@@ -265,16 +307,16 @@ pub const U_NAMES: [&str; 1] = ["u"];
 /// What the interconnection is built from: the vehicle model (weights, uncertainty levels,
 /// desired model) and the rigid synthesis model.
 #[derive(Debug, Clone, PartialEq)]
-pub struct PlantDesign {
+pub struct InterconnectionDesign {
     pub model: HypersonicModel,
     pub rigid: RigidModel,
     /// Temperature box [lower, upper] (degF).
     pub bounds: [f64; 2],
 }
 
-impl Default for PlantDesign {
+impl Default for InterconnectionDesign {
     fn default() -> Self {
-        PlantDesign {
+        InterconnectionDesign {
             model: HypersonicModel::default(),
             rigid: RigidModel::ShortPeriod,
             bounds: [
@@ -293,7 +335,7 @@ struct Blocks {
     w_k: StateSpace,
 }
 
-fn blocks(d: &PlantDesign) -> Result<Blocks> {
+fn blocks(d: &InterconnectionDesign) -> Result<Blocks> {
     d.model.validate()?;
     if d.rigid == RigidModel::Full {
         return Err(Error::invalid(
@@ -311,7 +353,7 @@ fn blocks(d: &PlantDesign) -> Result<Blocks> {
 }
 
 /// State names of the (unscaled) interconnection, in order.
-pub fn state_names(d: &PlantDesign) -> Result<Vec<String>> {
+pub fn state_names(d: &InterconnectionDesign) -> Result<Vec<String>> {
     let b = blocks(d)?;
     let rig: Vec<&str> = d
         .rigid
@@ -329,12 +371,12 @@ pub fn state_names(d: &PlantDesign) -> Result<Vec<String>> {
 }
 
 /// The SPEC 2.6 generalized plant at temperature `t` (degF), unscaled states.
-pub fn plant_at_unscaled(d: &PlantDesign, t: f64) -> Result<PlantMatrices> {
+pub fn plant_at_unscaled(d: &InterconnectionDesign, t: f64) -> Result<FrozenPlant> {
     let b = blocks(d)?;
     assemble(d, &b, t)
 }
 
-fn assemble(d: &PlantDesign, b: &Blocks, t: f64) -> Result<PlantMatrices> {
+fn assemble(d: &InterconnectionDesign, b: &Blocks, t: f64) -> Result<FrozenPlant> {
     if !t.is_finite() {
         return Err(Error::invalid(
             "temperature",
@@ -424,7 +466,7 @@ fn assemble(d: &PlantDesign, b: &Blocks, t: f64) -> Result<PlantMatrices> {
     d21[(0, wc)] = 1.0;
     d21[(0, wn1)] = w_n;
     d21[(1, wn2)] = w_n;
-    let p = PlantMatrices {
+    let p = FrozenPlant {
         a,
         b1,
         b2,
@@ -440,7 +482,7 @@ fn assemble(d: &PlantDesign, b: &Blocks, t: f64) -> Result<PlantMatrices> {
 }
 
 /// Apply the state similarity `x = S x_s` (`s` = diag S).
-pub fn scale_states(p: &PlantMatrices, s: &DVector<f64>) -> PlantMatrices {
+pub fn scale_states(p: &FrozenPlant, s: &DVector<f64>) -> FrozenPlant {
     let n = s.len();
     let mut q = p.clone();
     for i in 0..n {
@@ -465,8 +507,8 @@ pub fn scale_states(p: &PlantMatrices, s: &DVector<f64>) -> PlantMatrices {
 
 /// The generalized plant of a design, scaled, with its channel names and the scaling.
 #[derive(Debug, Clone)]
-pub struct SynthesisPlant {
-    pub design: PlantDesign,
+pub struct ScaledPlant {
+    pub design: InterconnectionDesign,
     /// Vertices at the corners of the temperature box, in scaled state coordinates.
     pub plant: GeneralizedPlant,
     /// diag of S in `x = S x_s`.
@@ -474,9 +516,9 @@ pub struct SynthesisPlant {
     pub state_names: Vec<String>,
 }
 
-impl SynthesisPlant {
+impl ScaledPlant {
     /// Assemble the SPEC 2.6 plant at the temperature-box corners and scale its states.
-    pub fn new(design: &PlantDesign) -> Result<Self> {
+    pub fn new(design: &InterconnectionDesign) -> Result<Self> {
         let b = blocks(design)?;
         let parameters = ParameterBox::single(
             crate::model::elastic::TEMPERATURE,
@@ -494,7 +536,7 @@ impl SynthesisPlant {
         let plant = GeneralizedPlant::from_box(parameters, |th| {
             Ok(scale_states(&assemble(design, &b, th[0])?, &scaling))
         })?;
-        Ok(SynthesisPlant {
+        Ok(ScaledPlant {
             design: design.clone(),
             plant,
             scaling,
@@ -502,7 +544,7 @@ impl SynthesisPlant {
         })
     }
     /// The plant at any temperature, in the same scaled coordinates as the vertices.
-    pub fn plant_at(&self, t: f64) -> Result<PlantMatrices> {
+    pub fn plant_at(&self, t: f64) -> Result<FrozenPlant> {
         Ok(scale_states(
             &plant_at_unscaled(&self.design, t)?,
             &self.scaling,
@@ -517,8 +559,11 @@ mod tests {
 
     #[test]
     fn default_plant_dimensions_and_constant_b2_c2() {
-        let sp = SynthesisPlant::new(&PlantDesign::default()).unwrap();
+        let sp = ScaledPlant::new(&InterconnectionDesign::default()).unwrap();
         let p = &sp.plant;
+        // the vertex-system form with the SPEC 2.6 partition goes back to the same plant
+        let vs = p.to_system(GeneralizedPlant::spec_channels()).unwrap();
+        assert_eq!(&GeneralizedPlant::from_system(&vs).unwrap(), p);
         assert_eq!((p.nw(), p.nz(), p.nu(), p.ny()), (8, 7, 1, 2));
         assert_eq!(p.nx(), 2 + 2 + 2 + 2 + 2 + 2);
         assert_eq!(sp.state_names.len(), p.nx());
@@ -528,8 +573,8 @@ mod tests {
     #[test]
     fn transfer_alpha_error_matches_the_blocks() {
         // From d to y1 (alpha) at s = j w: P_r(jw) + P_e(jw, T) (u = 0, v = d).
-        let d = PlantDesign::default();
-        let sp = SynthesisPlant::new(&d).unwrap();
+        let d = InterconnectionDesign::default();
+        let sp = ScaledPlant::new(&d).unwrap();
         let p = sp.plant_at(5000.0).unwrap();
         let sys = StateSpace::new(p.a.clone(), p.b1.clone(), p.c2.clone(), p.d21.clone()).unwrap();
         let w = 7.0;
@@ -549,11 +594,11 @@ mod tests {
 
     #[test]
     fn full_rigid_model_is_refused() {
-        let d = PlantDesign {
+        let d = InterconnectionDesign {
             rigid: RigidModel::Full,
-            ..PlantDesign::default()
+            ..InterconnectionDesign::default()
         };
-        let e = SynthesisPlant::new(&d).unwrap_err();
+        let e = ScaledPlant::new(&d).unwrap_err();
         assert!(e.to_string().contains("rigid_synthesis_model"), "{e}");
     }
 }

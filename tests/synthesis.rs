@@ -4,8 +4,8 @@
 use hyperlpv::lpv::ParameterBox;
 use hyperlpv::lti::{hinf_norm, StateSpace};
 use hyperlpv::synthesis::{
-    certify, closed_loop, synthesize, synthesize_and_certify, CertifyOptions, GeneralizedPlant,
-    PlantMatrices, SynthesisMethod, SynthesisOptions,
+    certify, closed_loop, synthesize, synthesize_and_certify, CertifyOptions, FrozenPlant,
+    GeneralizedPlant, SynthesisMethod, SynthesisOptions,
 };
 use nalgebra::DMatrix;
 use rand::{Rng, SeedableRng};
@@ -21,8 +21,8 @@ fn m(r: usize, c: usize, v: &[f64]) -> DMatrix<f64> {
 }
 
 /// The DGKF plant with one state: x' = a x + b1 w1 + b2 u, z = [c1 x; u], y = c2 x + w2.
-fn dgkf_plant(a: f64, b1: f64, b2: f64, c1: f64, c2: f64) -> PlantMatrices {
-    PlantMatrices {
+fn dgkf_plant(a: f64, b1: f64, b2: f64, c1: f64, c2: f64) -> FrozenPlant {
+    FrozenPlant {
         a: m(1, 1, &[a]),
         b1: m(1, 2, &[b1, 0.0]),
         b2: m(1, 1, &[b2]),
@@ -165,7 +165,7 @@ fn two_vertex_design_with_disk_is_certified_and_inside_the_disk() {
     // A lightly damped mode whose frequency moves with the parameter; B2, C2 constant.
     let plant_at = |th: f64| {
         let w = 2.0 + th;
-        let mut p = PlantMatrices {
+        let mut p = FrozenPlant {
             a: m(2, 2, &[-0.1, w, -w, -0.1]),
             b1: m(2, 2, &[0.0, 0.0, 1.0, 0.0]),
             b2: m(2, 1, &[0.0, 1.0]),
@@ -216,7 +216,7 @@ fn two_vertex_design_with_disk_is_certified_and_inside_the_disk() {
 #[test]
 fn projection_and_change_of_variables_agree_without_disk() {
     single_thread();
-    let plant_at = |th: f64| PlantMatrices {
+    let plant_at = |th: f64| FrozenPlant {
         a: m(2, 2, &[-0.2, 2.0 + th, -(2.0 + th), -0.2]),
         b1: m(2, 2, &[0.0, 0.0, 1.0, 0.0]),
         b2: m(2, 1, &[0.0, 1.0]),

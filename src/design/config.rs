@@ -30,7 +30,7 @@ use std::path::Path;
 use serde::Deserialize;
 
 use crate::error::{Error, Result};
-use crate::interconnect::PlantDesign;
+use crate::interconnect::InterconnectionDesign;
 use crate::model::{DesiredMode, HypersonicModel, RigidModel, UncertaintyLevels, Weights, Zpk};
 use crate::synthesis::SynthesisOptions;
 
@@ -81,7 +81,7 @@ pub struct DesignConfig {
 #[derive(Debug, Clone)]
 pub struct DesignSetup {
     /// The vehicle model, rigid synthesis model and parameter box of the generalized plant.
-    pub plant: PlantDesign,
+    pub plant: InterconnectionDesign,
     /// Method, back-off, disk radius and solver bounds of the synthesis.
     pub options: SynthesisOptions,
     /// The temperature box (degF).
@@ -243,7 +243,7 @@ impl DesignConfig {
             ..HypersonicModel::default()
         };
         Ok(DesignSetup {
-            plant: PlantDesign {
+            plant: InterconnectionDesign {
                 model,
                 rigid,
                 bounds: tr,

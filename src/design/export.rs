@@ -2,17 +2,16 @@
 //! the generalized plant at each vertex, the channel names and every design choice.
 
 use crate::controller::{
-    to_rows, ControllerFile, ControllerMatrices, Design, GeneralizedPlantMatrices, Vertex,
-    FORMAT_VERSION,
+    to_rows, ControllerFile, ControllerMatrices, Design, PlantRows, Vertex, FORMAT_VERSION,
 };
 use crate::error::Result;
-use crate::interconnect::{GeneralizedPlant, PlantMatrices, U_NAMES, W_NAMES, Y_NAMES, Z_NAMES};
+use crate::interconnect::{FrozenPlant, GeneralizedPlant, U_NAMES, W_NAMES, Y_NAMES, Z_NAMES};
 use crate::synthesis::CertifiedDesign;
 
 use super::config::DesignSetup;
 
-fn gp_rows(p: &PlantMatrices) -> GeneralizedPlantMatrices {
-    GeneralizedPlantMatrices {
+fn gp_rows(p: &FrozenPlant) -> PlantRows {
+    PlantRows {
         A: to_rows(&p.a),
         B1: to_rows(&p.b1),
         B2: to_rows(&p.b2),

@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use crate::controller::ControllerFile;
 use crate::error::{Error, Result};
-use crate::interconnect::{plant_at_unscaled, PlantDesign, SynthesisPlant};
+use crate::interconnect::{plant_at_unscaled, InterconnectionDesign, ScaledPlant};
 use crate::model::RigidModel;
 use crate::synthesis::{
     closed_loop, frozen_grid, synthesize_and_certify, CertifiedDesign, FrozenPoint,
@@ -51,7 +51,7 @@ pub fn run_design(setup: &DesignSetup, log: &mut dyn FnMut(&str)) -> Result<RunO
         "assembling the generalized plant ({} rigid model)",
         setup.plant.rigid.name()
     ));
-    let sp = SynthesisPlant::new(&setup.plant)?;
+    let sp = ScaledPlant::new(&setup.plant)?;
     let p = &sp.plant;
     log(&format!(
         "plant: {} states, {} w, {} z, {} y, {} u, {} vertices",
@@ -114,7 +114,7 @@ fn verification_temperatures(setup: &DesignSetup) -> Vec<Vec<f64>> {
 /// (docs/synthesis.md).
 fn verify(
     setup: &DesignSetup,
-    sp: &SynthesisPlant,
+    sp: &ScaledPlant,
     design: &CertifiedDesign,
     log: &mut dyn FnMut(&str),
 ) -> Result<Verification> {
@@ -151,7 +151,7 @@ fn verify(
             ));
         }
     }
-    let four = PlantDesign {
+    let four = InterconnectionDesign {
         rigid: RigidModel::FourState,
         ..setup.plant.clone()
     };

@@ -26,7 +26,7 @@ use crate::error::{Error, Result};
 use crate::lpv::VertexSystem;
 use crate::lti::StateSpace;
 use crate::sim::affine::AffineLinear;
-use crate::sim::plant::{PlantData, H, Q, THETA, V};
+use crate::sim::plant::{PhysicalPlant, H, Q, THETA, V};
 
 /// Output rows of the closed-loop system.
 pub mod out {
@@ -238,7 +238,7 @@ impl ScheduledController {
 /// Blocks of the assembly map that is affine in (A_e, K): `constants` = false gives its
 /// linear part (used for the T-coefficients).
 fn assemble(
-    plant: &PlantData,
+    plant: &PhysicalPlant,
     a_e: &DMatrix<f64>,
     k: Option<&ControllerQuad>,
     g: f64,
@@ -328,7 +328,7 @@ fn assemble(
 
 /// The closed loop of SPEC 5 as an affine-in-T system (input d, outputs [`out`]).
 pub fn closed_loop(
-    plant: &PlantData,
+    plant: &PhysicalPlant,
     controller: &ScheduledController,
     settings: &LoopSettings,
 ) -> Result<AffineLinear> {
@@ -419,7 +419,7 @@ mod against_lft {
 
     /// The open loop of SPEC 5 as a generalized plant at T: states [x_r, x_e, x_dr, x_de],
     /// inputs [d; u], outputs [the `out` rows; y = (alpha_meas, alpha_des)], D22 = 0.
-    fn open_loop(plant: &PlantData, s: &LoopSettings, t: f64) -> StateSpace {
+    fn open_loop(plant: &PhysicalPlant, s: &LoopSettings, t: f64) -> StateSpace {
         use states::*;
         let n = CONTROLLER;
         let (r, i) = plant.perturbed_modal(t, s.delta_damping, s.delta_frequency);

@@ -11,8 +11,7 @@
 use nalgebra::DMatrix;
 
 use crate::controller::{
-    to_rows, ControllerFile, ControllerMatrices, Design, GeneralizedPlantMatrices, Vertex,
-    FORMAT_VERSION,
+    to_rows, ControllerFile, ControllerMatrices, Design, PlantRows, Vertex, FORMAT_VERSION,
 };
 
 /// Marker stored in `design.rigid_synthesis_model` of the fixture.
@@ -52,7 +51,7 @@ fn vertex(t: f64, omega_f: f64, omega_m: f64) -> Vertex {
             C: to_rows(&c),
             D: to_rows(&d),
         },
-        generalized_plant: GeneralizedPlantMatrices {
+        generalized_plant: PlantRows {
             A: empty(),
             B1: empty(),
             B2: empty(),
@@ -98,7 +97,7 @@ pub fn fixture_controller() -> ControllerFile {
 
 /// Plant data for unit tests of the simulation core.
 #[cfg(test)]
-pub(crate) fn plant_for_tests() -> crate::sim::PlantData {
+pub(crate) fn plant_for_tests() -> crate::sim::PhysicalPlant {
     crate::sim::plant::from_model_and_design(&fixture_controller().design)
         .expect("default model is valid")
 }

@@ -21,5 +21,5 @@ pub mod zoh;
 
 pub use affine::AffineLinear;
 pub use closed_loop::{LoopSettings, ScheduledController, Scheduling};
-pub use plant::PlantData;
+pub use plant::{PhysicalPlant, PlantData};
 pub use zoh::{ZohPropagator, ZohTolerance};

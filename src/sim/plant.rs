@@ -20,7 +20,7 @@ pub struct ModeCoefficients {
 
 /// Everything about the plant that the simulated closed loop uses.
 #[derive(Debug, Clone, PartialEq)]
-pub struct PlantData {
+pub struct PhysicalPlant {
     /// Augmented 5-state rigid body A (states [h, V, alpha, theta, q], augmentation included).
     pub a_r: DMatrix<f64>,
     /// Its input column (input v, the inner-loop elevon command).
@@ -42,6 +42,9 @@ pub struct PlantData {
     pub mode_shape_weight: f64,
 }
 
+/// The former name of [`PhysicalPlant`], kept for the FMU crate's call sites.
+pub type PlantData = PhysicalPlant;
+
 /// Indices of the rigid states in the 5-state vector.
 pub const H: usize = 0;
 pub const V: usize = 1;
@@ -49,7 +52,7 @@ pub const ALPHA: usize = 2;
 pub const THETA: usize = 3;
 pub const Q: usize = 4;
 
-impl PlantData {
+impl PhysicalPlant {
     /// Check shapes and finiteness.
     pub fn validate(&self) -> Result<()> {
         let shapes = [
@@ -106,7 +109,7 @@ impl PlantData {
 
 /// The plant of the FMU: the model's full augmented rigid body and elastic mode, with the
 /// desired mode and uncertainty levels the controller was designed for (its `design`).
-pub fn from_model_and_design(design: &crate::controller::Design) -> Result<PlantData> {
+pub fn from_model_and_design(design: &crate::controller::Design) -> Result<PhysicalPlant> {
     use crate::model::{rigid, DesiredMode, HypersonicModel};
     let model = HypersonicModel::default();
     let r = rigid::augmented(rigid::RigidModel::Full)?;
@@ -130,7 +133,7 @@ pub fn from_model_and_design(design: &crate::controller::Design) -> Result<Plant
         }
     }
     let e0 = e.eval(&[0.0])?;
-    let p = PlantData {
+    let p = PhysicalPlant {
         a_r: r.a,
         b_r: r.b,
         c_r: r.c,

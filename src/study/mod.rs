@@ -341,7 +341,7 @@ fn parallel_sweeps(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::controller::{to_rows, ControllerMatrices, GeneralizedPlantMatrices, Vertex};
+    use crate::controller::{to_rows, ControllerMatrices, PlantRows, Vertex};
     use nalgebra::DMatrix;
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
@@ -374,7 +374,7 @@ mod tests {
                     C: to_rows(&rnd(rng, 1, nk)),
                     D: to_rows(&rnd(rng, 1, 2)),
                 },
-                generalized_plant: GeneralizedPlantMatrices {
+                generalized_plant: PlantRows {
                     A: to_rows(&(rnd(rng, n, n) - DMatrix::identity(n, n) * 3.0)),
                     B1: to_rows(&rnd(rng, n, nw)),
                     B2: to_rows(&b2),

@@ -1,7 +1,7 @@
 //! The frozen-parameter verification grid: closed-loop H-infinity norm and poles of the
 //! plant and the scheduled controller frozen at each grid point.
 
-use super::{closed_loop, LpvController, PlantMatrices};
+use super::{closed_loop, FrozenPlant, LpvController};
 use crate::error::Result;
 
 /// One point of the frozen-parameter verification grid.
@@ -23,7 +23,7 @@ pub fn frozen_grid<F>(
     mut plant_at: F,
 ) -> Result<Vec<FrozenPoint>>
 where
-    F: FnMut(&[f64]) -> Result<PlantMatrices>,
+    F: FnMut(&[f64]) -> Result<FrozenPlant>,
 {
     thetas
         .iter()

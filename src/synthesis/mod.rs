@@ -83,7 +83,7 @@ use std::time::Instant;
 use nalgebra::DMatrix;
 
 use crate::error::{Error, Result};
-pub use crate::interconnect::{GeneralizedPlant, PlantMatrices, PlantVertex};
+pub use crate::interconnect::{FrozenPlant, GeneralizedPlant, VaryingBlocks};
 pub use crate::lpv::VertexSystem;
 pub use crate::lti::linalg::{eigenvalues_sym, max_abs, null_space};
 use crate::lti::{lft_lower, StateSpace};
@@ -111,7 +111,7 @@ pub type LpvController = VertexSystem;
 
 /// Closed loop of a plant (with `D22 = 0`) and a controller `u = K y`, from `w` to `z`: the
 /// lower LFT [`lft_lower`] (formula there).
-pub fn closed_loop(p: &PlantMatrices, k: &StateSpace) -> Result<StateSpace> {
+pub fn closed_loop(p: &FrozenPlant, k: &StateSpace) -> Result<StateSpace> {
     if max_abs(&p.d22) != 0.0 {
         return Err(Error::invalid("D22", "closed_loop needs D22 = 0"));
     }
@@ -335,7 +335,7 @@ mod tests {
 
     #[test]
     fn refuses_parameter_dependent_b2_and_nonzero_d22() {
-        let base = PlantMatrices {
+        let base = FrozenPlant {
             a: DMatrix::from_element(1, 1, -1.0),
             b1: DMatrix::from_element(1, 1, 1.0),
             b2: DMatrix::from_element(1, 1, 1.0),
