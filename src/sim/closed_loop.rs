@@ -16,14 +16,19 @@
 //!
 //! with `A_e(T, d1, d2) = [r' -i'; i' r']`, `r' = r(T)(1 + l_r d1)`, `i' = i(T)(1 + l_i d2)`.
 //! Every T-dependent block (A_e and the four controller matrices) is affine in T and is never
-//! multiplied by another T-dependent block, so `A(T) = A0 + T A1` exactly; A1 is assembled from
-//! the T-coefficients alone (the linear part of the assembly map), not by differencing.
+//! multiplied by another T-dependent block, so `A(T) = A0 + T A1` exactly. The loop is the
+//! lower LFT of the open loop ([`open_loop`], a generalized plant `[d; u] -> [outputs; y]`)
+//! and K(T), built by the crate's one closed-loop builder [`crate::lti::ops::lft_lower`];
+//! A1 comes from the linear part of that map (the T-coefficients with the constant B2, C2,
+//! D12, D21), not by differencing. Tests check it against the former explicit assembly and
+//! against frozen lower LFTs at several temperatures, for every scheduling mode.
 
 use nalgebra::DMatrix;
 
 use crate::controller::ControllerFile;
 use crate::error::{Error, Result};
 use crate::lpv::VertexSystem;
+use crate::lti::ops::lft_lower;
 use crate::lti::StateSpace;
 use crate::sim::affine::AffineLinear;
 use crate::sim::plant::{PhysicalPlant, H, Q, THETA, V};
@@ -235,104 +240,8 @@ impl ScheduledController {
     }
 }
 
-/// Blocks of the assembly map that is affine in (A_e, K): `constants` = false gives its
-/// linear part (used for the T-coefficients).
-fn assemble(
-    plant: &PhysicalPlant,
-    a_e: &DMatrix<f64>,
-    k: Option<&ControllerQuad>,
-    g: f64,
-    constants: bool,
-) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
-    use states::*;
-    let nk = k.map_or(0, |q| q.a.nrows());
-    let n = CONTROLLER + nk;
-    let mut a = DMatrix::zeros(n, n);
-    let mut b = DMatrix::zeros(n, 1);
-    let mut c = DMatrix::zeros(out::COUNT, n);
-    let mut d = DMatrix::zeros(out::COUNT, 1);
-    // y = Y x: alpha_meas and alpha_des rows (constant in T)
-    let mut ymap = DMatrix::zeros(2, n);
-    for j in 0..5 {
-        ymap[(0, RIGID + j)] = g * plant.c_r[(0, j)];
-        ymap[(1, DESIRED_RIGID + j)] = plant.c_r[(0, j)];
-    }
-    for j in 0..2 {
-        ymap[(0, ELASTIC + j)] = g * plant.c_e[(0, j)];
-        ymap[(1, DESIRED_ELASTIC + j)] = plant.c_e[(0, j)];
-    }
-    // u = U x
-    let mut urow = DMatrix::zeros(1, n);
-    if let Some(q) = k {
-        urow += &q.d * &ymap;
-        urow.view_mut((0, CONTROLLER), (1, nk)).copy_from(&q.c);
-    }
-    // plant input column b_p = [B_r; B_e] on (x_r, x_e)
-    let mut bp = DMatrix::zeros(n, 1);
-    let mut bd = DMatrix::zeros(n, 1);
-    for j in 0..5 {
-        bp[(RIGID + j, 0)] = plant.b_r[(j, 0)];
-        bd[(DESIRED_RIGID + j, 0)] = plant.b_r[(j, 0)];
-    }
-    for j in 0..2 {
-        bp[(ELASTIC + j, 0)] = plant.b_e[(j, 0)];
-        bd[(DESIRED_ELASTIC + j, 0)] = plant.b_e[(j, 0)];
-    }
-    a.view_mut((ELASTIC, ELASTIC), (2, 2)).copy_from(a_e);
-    a += &bp * &urow;
-    if let Some(q) = k {
-        {
-            let mut v = a.view_mut((CONTROLLER, CONTROLLER), (nk, nk));
-            v += &q.a;
-        }
-        let bk_y = &q.b * &ymap;
-        {
-            let mut v = a.view_mut((CONTROLLER, 0), (nk, n));
-            v += &bk_y;
-        }
-    }
-    c.row_mut(out::CONTROLLER_CMD).copy_from(&urow.row(0));
-    c.row_mut(out::ELEVON).copy_from(&urow.row(0));
-    if constants {
-        let (rd, id) = plant.desired;
-        let a_des = DMatrix::from_row_slice(2, 2, &[rd, -id, id, rd]);
-        {
-            let mut v = a.view_mut((RIGID, RIGID), (5, 5));
-            v += &plant.a_r;
-        }
-        {
-            let mut v = a.view_mut((DESIRED_RIGID, DESIRED_RIGID), (5, 5));
-            v += &plant.a_r;
-        }
-        {
-            let mut v = a.view_mut((DESIRED_ELASTIC, DESIRED_ELASTIC), (2, 2));
-            v += &a_des;
-        }
-        b += &bp + &bd;
-        for j in 0..5 {
-            c[(out::ALPHA, RIGID + j)] = plant.c_r[(0, j)];
-        }
-        for j in 0..2 {
-            c[(out::ALPHA, ELASTIC + j)] = plant.c_e[(0, j)];
-        }
-        c.row_mut(out::ALPHA_MEASURED).copy_from(&ymap.row(0));
-        c.row_mut(out::ALPHA_DESIRED).copy_from(&ymap.row(1));
-        c[(out::PITCH_RATE, RIGID + Q)] = 1.0;
-        c[(out::PITCH_ANGLE, RIGID + THETA)] = 1.0;
-        c[(out::VELOCITY, RIGID + V)] = 1.0;
-        c[(out::ALTITUDE, RIGID + H)] = 1.0;
-        d[(out::ELEVON, 0)] = 1.0;
-    }
-    (a, b, c, d)
-}
-
-/// The closed loop of SPEC 5 as an affine-in-T system (input d, outputs [`out`]).
-pub fn closed_loop(
-    plant: &PhysicalPlant,
-    controller: &ScheduledController,
-    settings: &LoopSettings,
-) -> Result<AffineLinear> {
-    plant.validate()?;
+/// Refuse a delta outside [-1, 1] (naming it).
+fn check_settings(settings: &LoopSettings) -> Result<()> {
     for (name, v) in [
         ("delta_damping", settings.delta_damping),
         ("delta_frequency", settings.delta_frequency),
@@ -342,36 +251,236 @@ pub fn closed_loop(
             return Err(Error::invalid(name, format!("must be in [-1, 1], got {v}")));
         }
     }
+    Ok(())
+}
+
+/// Number of inputs `[d; u]` and measurements `y` of [`open_loop`].
+const NW: usize = 1;
+const NY: usize = 2;
+
+/// The open loop of SPEC 5 as a generalized plant affine in T, `P(T) = P0 + T P1`, returned
+/// as `(P0, P1)`: states `[x_r, x_e, x_dr, x_de]`, inputs `[d; u]`, outputs
+/// `[the out rows; y = (alpha_meas, alpha_des)]`, `D22 = 0`. Only the elastic block of A
+/// depends on T.
+pub fn open_loop(
+    plant: &PhysicalPlant,
+    settings: &LoopSettings,
+) -> Result<(StateSpace, StateSpace)> {
+    use states::*;
+    plant.validate()?;
+    check_settings(settings)?;
+    let n = CONTROLLER;
     let fr = 1.0 + settings.delta_damping * plant.damping_level;
     let fi = 1.0 + settings.delta_frequency * plant.frequency_level;
     let m = &plant.mode;
     let a_e0 = DMatrix::from_row_slice(2, 2, &[m.r0 * fr, -m.i0 * fi, m.i0 * fi, m.r0 * fr]);
     let a_e1 = DMatrix::from_row_slice(2, 2, &[m.r_t * fr, -m.i_t * fi, m.i_t * fi, m.r_t * fr]);
     let g = 1.0 + settings.delta_mode_shape * plant.mode_shape_weight;
+    let (rd, id) = plant.desired;
+    let mut a = DMatrix::zeros(n, n);
+    a.view_mut((RIGID, RIGID), (5, 5)).copy_from(&plant.a_r);
+    a.view_mut((ELASTIC, ELASTIC), (2, 2)).copy_from(&a_e0);
+    a.view_mut((DESIRED_RIGID, DESIRED_RIGID), (5, 5))
+        .copy_from(&plant.a_r);
+    a.view_mut((DESIRED_ELASTIC, DESIRED_ELASTIC), (2, 2))
+        .copy_from(&DMatrix::from_row_slice(2, 2, &[rd, -id, id, rd]));
+    let col = |rig: usize, el: usize| {
+        let mut b = DMatrix::zeros(n, 1);
+        b.view_mut((rig, 0), (5, 1)).copy_from(&plant.b_r);
+        b.view_mut((el, 0), (2, 1)).copy_from(&plant.b_e);
+        b
+    };
+    // v = d + u drives the plant, d alone the desired model
+    let bu = col(RIGID, ELASTIC);
+    let bd = &bu + col(DESIRED_RIGID, DESIRED_ELASTIC);
+    let row = |rig: usize, el: usize, f: f64| {
+        let mut c = DMatrix::zeros(1, n);
+        for j in 0..5 {
+            c[(0, rig + j)] = f * plant.c_r[(0, j)];
+        }
+        for j in 0..2 {
+            c[(0, el + j)] = f * plant.c_e[(0, j)];
+        }
+        c
+    };
+    let mut cz = DMatrix::zeros(out::COUNT, n);
+    cz.row_mut(out::ALPHA).copy_from(&row(RIGID, ELASTIC, 1.0));
+    cz.row_mut(out::ALPHA_DESIRED)
+        .copy_from(&row(DESIRED_RIGID, DESIRED_ELASTIC, 1.0));
+    cz.row_mut(out::ALPHA_MEASURED)
+        .copy_from(&row(RIGID, ELASTIC, g));
+    cz[(out::PITCH_RATE, RIGID + Q)] = 1.0;
+    cz[(out::PITCH_ANGLE, RIGID + THETA)] = 1.0;
+    cz[(out::VELOCITY, RIGID + V)] = 1.0;
+    cz[(out::ALTITUDE, RIGID + H)] = 1.0;
+    let mut c = DMatrix::zeros(out::COUNT + NY, n);
+    c.view_mut((0, 0), (out::COUNT, n)).copy_from(&cz);
+    c.row_mut(out::COUNT)
+        .copy_from(&row(RIGID, ELASTIC, g).row(0));
+    c.row_mut(out::COUNT + 1)
+        .copy_from(&row(DESIRED_RIGID, DESIRED_ELASTIC, 1.0).row(0));
+    // z from [d, u]: controller_cmd = u, elevon = d + u; y has no feedthrough
+    let mut d = DMatrix::zeros(out::COUNT + NY, NW + 1);
+    d[(out::CONTROLLER_CMD, 1)] = 1.0;
+    d[(out::ELEVON, 0)] = 1.0;
+    d[(out::ELEVON, 1)] = 1.0;
+    let mut b = DMatrix::zeros(n, NW + 1);
+    b.view_mut((0, 0), (n, 1)).copy_from(&bd);
+    b.view_mut((0, 1), (n, 1)).copy_from(&bu);
+    let p0 = StateSpace::new(a, b, c, d)?;
+    let mut a1 = DMatrix::zeros(n, n);
+    a1.view_mut((ELASTIC, ELASTIC), (2, 2)).copy_from(&a_e1);
+    let p1 = StateSpace::new(
+        a1,
+        DMatrix::zeros(n, NW + 1),
+        DMatrix::zeros(out::COUNT + NY, n),
+        DMatrix::zeros(out::COUNT + NY, NW + 1),
+    )?;
+    Ok((p0, p1))
+}
+
+/// The closed loop of SPEC 5 as an affine-in-T system (input d, outputs [`out`]), derived
+/// from the crate's one closed-loop builder: `F_l(P(T), K(T))` with [`open_loop`] and the
+/// scheduled controller ([`crate::lti::ops::lft_lower`], D22 = 0). The lower LFT is affine
+/// in (P's T-dependent blocks, K) when `B2, C2, D12, D21` do not depend on T (here they do
+/// not), so `M(T) = F_l(P0, K0) + T F_l(P1 + constant blocks, K1)`: both coefficients come out
+/// of `lft_lower`, none by differencing.
+pub fn closed_loop(
+    plant: &PhysicalPlant,
+    controller: &ScheduledController,
+    settings: &LoopSettings,
+) -> Result<AffineLinear> {
+    let (p0, p1) = open_loop(plant, settings)?;
     let (k0, k1) = controller.affine_parts(settings.scheduling);
-    let enabled = settings.controller_enabled;
     // A disabled controller keeps its states (frozen at zero: no input, no output) so that
     // the state layout does not depend on the parameter.
-    let nk = controller.order();
-    let off = |q: &ControllerQuad| ControllerQuad {
-        a: DMatrix::zeros(nk, nk),
-        b: DMatrix::zeros(q.b.nrows(), q.b.ncols()),
-        c: DMatrix::zeros(q.c.nrows(), q.c.ncols()),
-        d: DMatrix::zeros(q.d.nrows(), q.d.ncols()),
+    let ss = |q: ControllerQuad| -> Result<StateSpace> {
+        if settings.controller_enabled {
+            StateSpace::new(q.a, q.b, q.c, q.d)
+        } else {
+            StateSpace::new(
+                DMatrix::zeros(q.a.nrows(), q.a.ncols()),
+                DMatrix::zeros(q.b.nrows(), q.b.ncols()),
+                DMatrix::zeros(q.c.nrows(), q.c.ncols()),
+                DMatrix::zeros(q.d.nrows(), q.d.ncols()),
+            )
+        }
     };
-    let (k0, k1) = if enabled {
-        (k0, k1)
-    } else {
-        (off(&k0), off(&k1))
-    };
-    let (a0, b0, c0, d0) = assemble(plant, &a_e0, Some(&k0), g, true);
-    let (a1, b1, c1, d1) = assemble(plant, &a_e1, Some(&k1), g, false);
-    AffineLinear::new(a0, a1, b0, b1, c0, c1, d0, d1)
+    let cl0 = lft_lower(&p0, &ss(k0)?)?;
+    // P1 with the T-independent B2, C2, D12, D21 of P0: the linear part of the LFT map.
+    let mut p1_lin = p1;
+    let nz = out::COUNT;
+    p1_lin.b.column_mut(NW).copy_from(&p0.b.column(NW));
+    p1_lin.c.rows_mut(nz, NY).copy_from(&p0.c.rows(nz, NY));
+    p1_lin
+        .d
+        .view_mut((0, NW), (nz, 1))
+        .copy_from(&p0.d.view((0, NW), (nz, 1)));
+    p1_lin
+        .d
+        .view_mut((nz, 0), (NY, NW))
+        .copy_from(&p0.d.view((nz, 0), (NY, NW)));
+    let cl1 = lft_lower(&p1_lin, &ss(k1)?)?;
+    AffineLinear::new(cl0.a, cl1.a, cl0.b, cl1.b, cl0.c, cl1.c, cl0.d, cl1.d)
 }
 
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
+    use crate::sim::plant::{H, Q, THETA, V};
+
+    /// The explicit assembly (the former production code), kept as the independent
+    /// reference: the blocks of the map affine in (A_e, K); `constants` = false gives its linear
+    /// part (the T-coefficients).
+    pub(crate) fn assemble(
+        plant: &PhysicalPlant,
+        a_e: &DMatrix<f64>,
+        k: Option<&ControllerQuad>,
+        g: f64,
+        constants: bool,
+    ) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
+        use states::*;
+        let nk = k.map_or(0, |q| q.a.nrows());
+        let n = CONTROLLER + nk;
+        let mut a = DMatrix::zeros(n, n);
+        let mut b = DMatrix::zeros(n, 1);
+        let mut c = DMatrix::zeros(out::COUNT, n);
+        let mut d = DMatrix::zeros(out::COUNT, 1);
+        // y = Y x: alpha_meas and alpha_des rows (constant in T)
+        let mut ymap = DMatrix::zeros(2, n);
+        for j in 0..5 {
+            ymap[(0, RIGID + j)] = g * plant.c_r[(0, j)];
+            ymap[(1, DESIRED_RIGID + j)] = plant.c_r[(0, j)];
+        }
+        for j in 0..2 {
+            ymap[(0, ELASTIC + j)] = g * plant.c_e[(0, j)];
+            ymap[(1, DESIRED_ELASTIC + j)] = plant.c_e[(0, j)];
+        }
+        // u = U x
+        let mut urow = DMatrix::zeros(1, n);
+        if let Some(q) = k {
+            urow += &q.d * &ymap;
+            urow.view_mut((0, CONTROLLER), (1, nk)).copy_from(&q.c);
+        }
+        // plant input column b_p = [B_r; B_e] on (x_r, x_e)
+        let mut bp = DMatrix::zeros(n, 1);
+        let mut bd = DMatrix::zeros(n, 1);
+        for j in 0..5 {
+            bp[(RIGID + j, 0)] = plant.b_r[(j, 0)];
+            bd[(DESIRED_RIGID + j, 0)] = plant.b_r[(j, 0)];
+        }
+        for j in 0..2 {
+            bp[(ELASTIC + j, 0)] = plant.b_e[(j, 0)];
+            bd[(DESIRED_ELASTIC + j, 0)] = plant.b_e[(j, 0)];
+        }
+        a.view_mut((ELASTIC, ELASTIC), (2, 2)).copy_from(a_e);
+        a += &bp * &urow;
+        if let Some(q) = k {
+            {
+                let mut v = a.view_mut((CONTROLLER, CONTROLLER), (nk, nk));
+                v += &q.a;
+            }
+            let bk_y = &q.b * &ymap;
+            {
+                let mut v = a.view_mut((CONTROLLER, 0), (nk, n));
+                v += &bk_y;
+            }
+        }
+        c.row_mut(out::CONTROLLER_CMD).copy_from(&urow.row(0));
+        c.row_mut(out::ELEVON).copy_from(&urow.row(0));
+        if constants {
+            let (rd, id) = plant.desired;
+            let a_des = DMatrix::from_row_slice(2, 2, &[rd, -id, id, rd]);
+            {
+                let mut v = a.view_mut((RIGID, RIGID), (5, 5));
+                v += &plant.a_r;
+            }
+            {
+                let mut v = a.view_mut((DESIRED_RIGID, DESIRED_RIGID), (5, 5));
+                v += &plant.a_r;
+            }
+            {
+                let mut v = a.view_mut((DESIRED_ELASTIC, DESIRED_ELASTIC), (2, 2));
+                v += &a_des;
+            }
+            b += &bp + &bd;
+            for j in 0..5 {
+                c[(out::ALPHA, RIGID + j)] = plant.c_r[(0, j)];
+            }
+            for j in 0..2 {
+                c[(out::ALPHA, ELASTIC + j)] = plant.c_e[(0, j)];
+            }
+            c.row_mut(out::ALPHA_MEASURED).copy_from(&ymap.row(0));
+            c.row_mut(out::ALPHA_DESIRED).copy_from(&ymap.row(1));
+            c[(out::PITCH_RATE, RIGID + Q)] = 1.0;
+            c[(out::PITCH_ANGLE, RIGID + THETA)] = 1.0;
+            c[(out::VELOCITY, RIGID + V)] = 1.0;
+            c[(out::ALTITUDE, RIGID + H)] = 1.0;
+            d[(out::ELEVON, 0)] = 1.0;
+        }
+        (a, b, c, d)
+    }
+
     use crate::sim::fixture;
 
     #[test]
@@ -411,122 +520,8 @@ pub(crate) mod tests {
 }
 
 #[cfg(test)]
-mod against_lft {
-    use super::*;
-    use crate::lti::linalg::{hcat, vcat};
-    use crate::lti::ops::lft_lower;
-    use crate::sim::fixture;
-
-    /// The open loop of SPEC 5 as a generalized plant at T: states [x_r, x_e, x_dr, x_de],
-    /// inputs [d; u], outputs [the `out` rows; y = (alpha_meas, alpha_des)], D22 = 0.
-    fn open_loop(plant: &PhysicalPlant, s: &LoopSettings, t: f64) -> StateSpace {
-        use states::*;
-        let n = CONTROLLER;
-        let (r, i) = plant.perturbed_modal(t, s.delta_damping, s.delta_frequency);
-        let (rd, id) = plant.desired;
-        let g = 1.0 + s.delta_mode_shape * plant.mode_shape_weight;
-        let mut a = DMatrix::zeros(n, n);
-        a.view_mut((RIGID, RIGID), (5, 5)).copy_from(&plant.a_r);
-        a.view_mut((ELASTIC, ELASTIC), (2, 2))
-            .copy_from(&DMatrix::from_row_slice(2, 2, &[r, -i, i, r]));
-        a.view_mut((DESIRED_RIGID, DESIRED_RIGID), (5, 5))
-            .copy_from(&plant.a_r);
-        a.view_mut((DESIRED_ELASTIC, DESIRED_ELASTIC), (2, 2))
-            .copy_from(&DMatrix::from_row_slice(2, 2, &[rd, -id, id, rd]));
-        let col = |rig: usize, el: usize| {
-            let mut b = DMatrix::zeros(n, 1);
-            b.view_mut((rig, 0), (5, 1)).copy_from(&plant.b_r);
-            b.view_mut((el, 0), (2, 1)).copy_from(&plant.b_e);
-            b
-        };
-        let bu = col(RIGID, ELASTIC);
-        let bd = &bu + col(DESIRED_RIGID, DESIRED_ELASTIC);
-        let row = |rig: usize, el: usize, f: f64| {
-            let mut c = DMatrix::zeros(1, n);
-            c.view_mut((0, rig), (1, 5)).copy_from(&(&plant.c_r * f));
-            c.view_mut((0, el), (1, 2)).copy_from(&(&plant.c_e * f));
-            c
-        };
-        let mut cz = DMatrix::zeros(out::COUNT, n);
-        cz.row_mut(out::ALPHA).copy_from(&row(RIGID, ELASTIC, 1.0));
-        cz.row_mut(out::ALPHA_DESIRED)
-            .copy_from(&row(DESIRED_RIGID, DESIRED_ELASTIC, 1.0));
-        cz.row_mut(out::ALPHA_MEASURED)
-            .copy_from(&row(RIGID, ELASTIC, g));
-        cz[(out::PITCH_RATE, RIGID + Q)] = 1.0;
-        cz[(out::PITCH_ANGLE, RIGID + THETA)] = 1.0;
-        cz[(out::VELOCITY, RIGID + V)] = 1.0;
-        cz[(out::ALTITUDE, RIGID + H)] = 1.0;
-        let cy = vcat(
-            &row(RIGID, ELASTIC, g),
-            &row(DESIRED_RIGID, DESIRED_ELASTIC, 1.0),
-        );
-        // z from [d, u]: controller_cmd = u, elevon = d + u
-        let mut dz = DMatrix::zeros(out::COUNT, 2);
-        dz[(out::CONTROLLER_CMD, 1)] = 1.0;
-        dz[(out::ELEVON, 0)] = 1.0;
-        dz[(out::ELEVON, 1)] = 1.0;
-        StateSpace::new(
-            a,
-            hcat(&bd, &bu),
-            vcat(&cz, &cy),
-            vcat(&dz, &DMatrix::zeros(2, 2)),
-        )
-        .unwrap()
-    }
-
-    #[test]
-    fn affine_form_equals_the_lower_lft_for_every_scheduling_mode() {
-        let plant = fixture::plant_for_tests();
-        let k = ScheduledController::from_file(&fixture::fixture_controller()).unwrap();
-        let nk = k.order();
-        for scheduling in [
-            Scheduling::Lpv,
-            Scheduling::FrozenLow,
-            Scheduling::FrozenHigh,
-        ] {
-            for enabled in [true, false] {
-                let s = LoopSettings {
-                    controller_enabled: enabled,
-                    scheduling,
-                    delta_damping: 0.4,
-                    delta_frequency: -0.7,
-                    delta_mode_shape: 0.9,
-                };
-                let sys = closed_loop(&plant, &k, &s).unwrap();
-                for t in [0.0, 1234.5, 2500.0, 4999.0, 5000.0] {
-                    let kt = if enabled {
-                        k.at(t, scheduling).unwrap()
-                    } else {
-                        StateSpace::new(
-                            DMatrix::zeros(nk, nk),
-                            DMatrix::zeros(nk, 2),
-                            DMatrix::zeros(1, nk),
-                            DMatrix::zeros(1, 2),
-                        )
-                        .unwrap()
-                    };
-                    let cl = lft_lower(&open_loop(&plant, &s, t), &kt).unwrap();
-                    let scale = 1.0 + cl.a.amax();
-                    let c = &sys.c0 + &sys.c1 * t;
-                    let d = &sys.d0 + &sys.d1 * t;
-                    for (name, got, want) in [
-                        ("A", sys.a(t), &cl.a),
-                        ("B", sys.b(t), &cl.b),
-                        ("C", c, &cl.c),
-                        ("D", d, &cl.d),
-                    ] {
-                        let e = (got - want).amax();
-                        assert!(
-                            e <= 1e-12 * scale,
-                            "{scheduling:?}, enabled {enabled}, T {t}: {name} differs by {e:e}"
-                        );
-                    }
-                }
-            }
-        }
-    }
-}
+#[path = "closed_loop_tests.rs"]
+mod lft_tests;
 
 #[cfg(test)]
 mod stability {
