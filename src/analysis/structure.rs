@@ -42,12 +42,23 @@ use nalgebra::Complex;
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Block {
     /// `delta I_size` with `delta` real (e.g. a parameter appearing `size` times).
-    RepeatedReal { size: usize },
+    RepeatedReal {
+        /// Number of repetitions of delta.
+        size: usize,
+    },
     /// `delta I_size` with `delta` complex. `size = 1` is a scalar complex block.
-    RepeatedComplex { size: usize },
+    RepeatedComplex {
+        /// Number of repetitions of delta.
+        size: usize,
+    },
     /// A full complex block: `rows` outputs `z` and `cols` inputs `w` of `M` (so the block of
     /// `Delta` is `cols x rows`). Need not be square.
-    FullComplex { rows: usize, cols: usize },
+    FullComplex {
+        /// Outputs z of M the block sees.
+        rows: usize,
+        /// Inputs w of M the block drives.
+        cols: usize,
+    },
 }
 
 impl Block {

@@ -32,6 +32,7 @@ pub struct MuPoint {
 /// A sweep: points sorted by frequency and the two peaks.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MuSweep {
+    /// The evaluated frequencies with their bounds, sorted by frequency.
     pub points: Vec<MuPoint>,
     /// `(w, value)` of the largest upper bound.
     pub upper_peak: (f64, f64),
@@ -46,7 +47,9 @@ pub struct MuSweep {
 /// Sweep options.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MuSweepOptions {
+    /// Options of the D-G upper bound at each frequency.
     pub upper: MuUpperOptions,
+    /// Options of the power-iteration lower bound at each frequency.
     pub lower: MuLowerOptions,
     /// Refine near the peaks.
     pub refine: bool,

@@ -17,7 +17,9 @@ pub const DESIRED_DAMPING: f64 = 0.23;
 /// The desired elastic mode (configurable; defaults: the seed's).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct DesiredMode {
+    /// Natural frequency (Hz).
     pub frequency_hz: f64,
+    /// Damping ratio.
     pub damping: f64,
 }
 

@@ -23,8 +23,11 @@ pub use weights::{Weights, Zpk};
 pub struct HypersonicModel {
     /// The elastic mode's (r, i) in temperature.
     pub mode: ModalLpv,
+    /// Levels of the parametric and mode-shape uncertainty (docs/model.md §7).
     pub uncertainty: UncertaintyLevels,
+    /// Performance, control and noise weights (docs/model.md §8).
     pub weights: Weights,
+    /// The desired elastic mode the loop should follow (docs/model.md §9).
     pub desired: DesiredMode,
 }
 

@@ -54,8 +54,11 @@ const B_RIGID: [f64; 5] = [0.0, -37.19, -0.01121, 0.0, -1.49];
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum RigidModel {
+    /// All five states (h, V, alpha, theta, q).
     Full,
+    /// (V, alpha, theta, q): altitude removed.
     FourState,
+    /// The short-period pair (alpha, q).
     ShortPeriod,
 }
 

@@ -17,8 +17,11 @@ use crate::lti::tf::TransferFunction;
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Zpk {
+    /// Real zeros (rad/s, signed: -100 is a zero at s = -100).
     pub zeros: Vec<f64>,
+    /// Real poles (rad/s, signed; all < 0 for a stable weight).
     pub poles: Vec<f64>,
+    /// The gain k.
     pub gain: f64,
 }
 

@@ -32,22 +32,31 @@ pub mod seed {
 /// One row of the summary table.
 #[derive(Debug, Clone, Serialize)]
 pub struct SummaryRow {
+    /// What is compared.
     pub item: String,
+    /// The seed's value, as printed there.
     pub seed: String,
+    /// This project's value.
     pub this_project: String,
+    /// Why they differ, or how the value was obtained.
     pub note: String,
 }
 
 /// `summary.json`.
 #[derive(Debug, Clone, Serialize)]
 pub struct Summary {
+    /// The comparison table.
     pub rows: Vec<SummaryRow>,
+    /// The analysis the figures were drawn from.
     pub analysis: Analysis,
+    /// File names of the figures written.
     pub figures: Vec<String>,
     /// Fig. 9 measures: peak-to-peak of alpha minus its 1 s moving average after 1 s (the
     /// residual oscillation), open and closed loop, and the max |alpha - alpha_des| closed loop.
     pub fig9_open_loop_oscillation_rad: f64,
+    /// The same residual oscillation, closed loop (rad).
     pub fig9_closed_loop_oscillation_rad: f64,
+    /// Largest |alpha - alpha_des| of the closed loop (rad).
     pub fig9_closed_loop_max_tracking_error_rad: f64,
 }
 

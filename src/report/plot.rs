@@ -13,29 +13,43 @@ use crate::error::{Error, Result};
 /// Line style of a series (the seed: ---, ..., and solid).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Dash {
+    /// ----
     Solid,
+    /// - - -
     Dashed,
+    /// . . .
     Dotted,
 }
 
 /// One curve.
 #[derive(Debug, Clone)]
 pub struct Series {
+    /// Legend text.
     pub label: String,
+    /// Abscissae.
     pub x: Vec<f64>,
+    /// Ordinates, aligned with `x`.
     pub y: Vec<f64>,
+    /// Line style.
     pub dash: Dash,
+    /// Line color.
     pub color: RGBColor,
 }
 
 /// One panel.
 #[derive(Debug, Clone)]
 pub struct Panel {
+    /// Title above the panel.
     pub title: String,
+    /// Label of the x axis (with its unit).
     pub x_label: String,
+    /// Label of the y axis (with its unit).
     pub y_label: String,
+    /// Logarithmic x axis.
     pub log_x: bool,
+    /// Logarithmic y axis.
     pub log_y: bool,
+    /// The curves.
     pub series: Vec<Series>,
 }
 
