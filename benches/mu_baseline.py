@@ -6,7 +6,7 @@ frequencies of the benchmark system: M (7 x 8) and the Rust upper bounds), recom
 same bound independently with cvxpy (complex Hermitian variables, Clarabel), by plain
 bisection on beta over feasibility problems
 
-    M* D M + j (G M - M* G) - beta^2 D <= 0,   D >= I   (D, G structured as in SPEC 4)
+    M* D M + j (G M - M* G) - beta^2 D <= 0,   D >= I   (D, G structured as in docs/analysis.md §2)
 
 to 1e-5 relative, and prints both times and the agreement (acceptance: within 1 %).
 M is zero-padded to 8 x 8 exactly as in the Rust code (the 2 x 3 full block becomes 3 x 3).

@@ -1,10 +1,10 @@
 //! Benchmark of the mixed-mu sweep (issue 5 acceptance): 200 log-spaced frequencies over
 //! 1e-2 .. 1e3 rad/s (plus peak refinement) at two "temperatures" of a closed-loop-like
-//! random stable system with the SPEC 4 structure {delta1 I2 real, delta2 I2 real, 1x1
+//! random stable system with the structure of docs/analysis.md §2 {delta1 I2 real, delta2 I2 real, 1x1
 //! complex, 2x3 full complex performance block} (M is 7 x 8).
 //!
 //! The same measurements are then made on the real closed loop of the default design at
-//! T = 0 and T = 5000 degF (SPEC 4 structure; M is 7 x 8 there too).
+//! T = 0 and T = 5000 degF (structure of docs/analysis.md §2; M is 7 x 8 there too).
 //!
 //! Run: `OPENBLAS_NUM_THREADS=1 cargo bench --bench mu_sweep [-- loop]` (`loop`: the real
 //! loop only). It prints the sweep times (the two temperatures one after the other, and in

@@ -1,4 +1,4 @@
-//! Benchmark of the default synthesis (issue 3): `run_design` on the SPEC design, the same
+//! Benchmark of the default synthesis (issue 3): `run_design` on the default design, the same
 //! path as `hyperlpv synth` (gamma minimization, back-off, vertex controller solves,
 //! certificate, frozen-T verification), repeated and timed, with Clarabel's own time and the
 //! problem assembly time of every solve.

@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Baseline for `hyperlpv synth`: the SAME change-of-variables LMIs (Scherer-Gahinet-Chilali,
-SPEC 3) with the same Chilali-Gahinet disk, written the way a Python (dkpy-style) user would,
+docs/synthesis.md) with the same Chilali-Gahinet disk, written the way a Python (dkpy-style) user would,
 with cvxpy + Clarabel. Run in the same session as the Rust synthesis and print both gammas and
 both times.
 
@@ -27,7 +27,7 @@ def mat(rows):
 
 def cov_problem(vertices, disk, gamma_fixed=None, kappa=1e4):
     """gamma minimization (gamma_fixed None) or the back-off problem at gamma_fixed:
-    maximize t s.t. the vertex LMIs of SPEC 3, [X I; I Y] >= t I, X, Y <= kappa I, disk."""
+    maximize t s.t. the vertex LMIs of docs/synthesis.md §2, [X I; I Y] >= t I, X, Y <= kappa I, disk."""
     p0 = vertices[0]
     n = p0["A"].shape[0]
     nw, nz = p0["B1"].shape[1], p0["C1"].shape[0]

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The main job: set up, synthesize and certify the default controller, build both FMUs and
-# write the paper-reproduction report (figures + summaries) with the full SPEC 4 grids.
+# write the paper-reproduction report (figures + summaries) with the full default grids (docs/analysis.md §5).
 #   target/controller.json, target/fmu/HypersonicLPV.fmu, target/fmu/HypersonicLPVController.fmu,
 #   target/report/{fig4,fig6,fig7,fig8,fig9}.{png,svg}, target/report/summary.{md,json}
 set -euo pipefail

@@ -19,7 +19,7 @@
 //! | [`Block::FullComplex`] `{ rows: p, cols: q }` | p | q | a full complex `q x p` matrix |
 //!
 //! so a full block is given by the shape of ITS PART OF `M` (`p` outputs, `q` inputs). The
-//! robust-performance block of SPEC 4 (`w_perf = [d, n1, n2]` of size 3, `z_perf = [e_p, e_k]`
+//! robust-performance block of docs/analysis.md §2 (`w_perf = [d, n1, n2]` of size 3, `z_perf = [e_p, e_k]`
 //! of size 2) is `Block::FullComplex { rows: 2, cols: 3 }`.
 //!
 //! ## Zero padding

@@ -1,6 +1,6 @@
 //! Frequency sweeps of the mu bounds with refinement near the peaks.
 //!
-//! The grid is log-spaced (default: 200 points over `1e-2 .. 1e3` rad/s, SPEC 4). Each
+//! The grid is log-spaced (default: 200 points over `1e-2 .. 1e3` rad/s, docs/analysis.md). Each
 //! frequency is warm-started from the previous one (upper bound: its `D, G` give a verified
 //! starting bound; lower bound: its power-iteration vectors are an extra start). After the
 //! grid, the upper-bound peak is refined by a golden-section search in `log w` over the
@@ -88,7 +88,7 @@ pub fn log_grid(w_min: f64, w_max: f64, n: usize) -> Result<Vec<f64>> {
         .collect())
 }
 
-/// The SPEC 4 grid: 200 log-spaced points over `1e-2 .. 1e3` rad/s.
+/// The default grid (docs/analysis.md §5): 200 log-spaced points over `1e-2 .. 1e3` rad/s.
 pub fn default_grid() -> Vec<f64> {
     log_grid(1e-2, 1e3, 200).expect("valid constants")
 }

@@ -1,4 +1,4 @@
-//! Desired model P_des = P_r + P_e,des (SPEC 2.5, seed "Controller Synthesis"): "a highly
+//! Desired model P_des = P_r + P_e,des (docs/model.md §9, seed "Controller Synthesis"): "a highly
 //! damped structural mode with a natural frequency near the open-loop structural frequency for
 //! the cold model", omega = 2.6 Hz and zeta = 0.23 in the seed. P_e,des has the plant's B_e,
 //! C_e; P_des uses the same rigid model as the plant in each context.
@@ -74,7 +74,7 @@ mod tests {
 
     #[test]
     fn desired_poles_match_spec() {
-        // SPEC 2.5: r = -3.75734, i = 15.89832
+        // docs/model.md §9: r = -3.75734, i = 15.89832
         let (r, i) = DesiredMode::default().modal();
         assert!(
             (r + 3.75734).abs() < 1e-5 && (i - 15.89832).abs() < 1e-5,

@@ -1,4 +1,4 @@
-//! Elastic mode P_e (SPEC 2.2, seed "Aerothermoelastic Effects").
+//! Elastic mode P_e (docs/model.md §4, seed "Aerothermoelastic Effects").
 //!
 //! A_e(T) = [-0.4726 -17.6449; 17.6449 -0.4726] + T [4.25e-5 1.05e-3; -1.05e-3 4.25e-5],
 //! T in [0, 5000] degF: the seed's equation for A_e(theta), in the modal (r, i) form.
@@ -29,12 +29,12 @@ pub const SEED_MODE: ModalLpv = ModalLpv {
 /// The seed's Table 2 as printed (rounded): (T degF, omega Hz, zeta).
 pub const SEED_TABLE_2: [(f64, f64, f64); 2] = [(0.0, 2.8, 0.026), (5000.0, 1.9, 0.021)];
 
-/// B_e (this project's choice, SPEC 2.2).
+/// B_e (this project's choice, docs/model.md §4).
 pub fn b_e() -> DMatrix<f64> {
     DMatrix::from_row_slice(2, 1, &[0.0, 1.0])
 }
 
-/// C_e (this project's choice, SPEC 2.2).
+/// C_e (this project's choice, docs/model.md §4).
 pub fn c_e() -> DMatrix<f64> {
     DMatrix::from_row_slice(1, 2, &[1.0, 0.0])
 }
@@ -55,7 +55,7 @@ mod tests {
 
     #[test]
     fn table_2_check_values() {
-        // SPEC 2.2 / issue 2 acceptance: 2.8093 Hz, 0.02677 at 0 degF; 1.9731 Hz, 0.02098 at 5000
+        // docs/model.md §5: 2.8093 Hz, 0.02677 at 0 degF; 1.9731 Hz, 0.02098 at 5000
         let (f0, z0) = SEED_MODE.mode(0.0);
         let (f1, z1) = SEED_MODE.mode(5000.0);
         assert!(

@@ -1,4 +1,4 @@
-//! The hypersonic vehicle inner loop of the seed (SPEC 2): rigid body with stability
+//! The hypersonic vehicle inner loop of the seed (docs/model.md): rigid body with stability
 //! augmentation, the temperature-dependent elastic mode, its uncertainty, the design weights
 //! and the desired model. Every number lives once, in the submodule named for it.
 
@@ -18,7 +18,7 @@ pub use rigid::RigidModel;
 pub use uncertainty::UncertaintyLevels;
 pub use weights::{Weights, Zpk};
 
-/// Everything a design needs about the vehicle, defaulting to SPEC 2.
+/// Everything a design needs about the vehicle, defaulting to the model of docs/model.md.
 #[derive(Debug, Clone, PartialEq)]
 pub struct HypersonicModel {
     /// The elastic mode's (r, i) in temperature.

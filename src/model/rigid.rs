@@ -1,4 +1,4 @@
-//! Rigid-body model P_r (SPEC 2.1).
+//! Rigid-body model P_r (docs/model.md §2).
 //!
 //! The seed does not publish its rigid-body matrices. This is the public Mach 8 linearization
 //! of the generic airbreathing hypersonic vehicle: Parker, Serrani, Yurkovich, Bolender and
@@ -23,7 +23,7 @@ pub const TRIM_ALPHA_DEG: f64 = 1.5153;
 pub const TRIM_MACH: f64 = 8.0;
 
 /// Stability-augmentation gain on alpha (rad/rad), placing the short-period approximation
-/// (alpha, q rows) at omega = 3 rad/s, zeta = 0.7 (SPEC 2.1).
+/// (alpha, q rows) at omega = 3 rad/s, zeta = 0.7 (docs/model.md §2).
 pub const K_ALPHA: f64 = 7.767784;
 /// Stability-augmentation gain on q (rad per rad/s), same design.
 pub const K_Q: f64 = 2.713640;
@@ -128,7 +128,7 @@ mod tests {
 
     #[test]
     fn augmented_eigenvalues_match_spec() {
-        // SPEC 2.1 check values: 0, -2.10005 +/- 2.14236j, -6.1896e-4 +/- 5.3920e-3j
+        // docs/model.md §2 check values: 0, -2.10005 +/- 2.14236j, -6.1896e-4 +/- 5.3920e-3j
         let p = sorted(augmented(RigidModel::Full).unwrap().poles());
         let expect = sorted(vec![
             nalgebra::Complex::new(0.0, 0.0),

@@ -1,4 +1,4 @@
-//! Uncertainty description (SPEC 2.4, seed "Controller Synthesis"): real parametric errors of
+//! Uncertainty description (docs/model.md §7, seed "Controller Synthesis"): real parametric errors of
 //! 20 % in the damping (real part r of the elastic poles) and 5 % in the natural frequency
 //! (imaginary part i), and a complex multiplicative error on the alpha measurement, W_c = 0.05
 //! (mode-shape uncertainty).

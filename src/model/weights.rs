@@ -1,4 +1,4 @@
-//! Design weights (SPEC 2.5, seed "Controller Synthesis").
+//! Design weights (docs/model.md §8, seed "Controller Synthesis").
 //!
 //! W_p = (s + 100)(s + 0.01) / (s + 1)^2 on the model-following error alpha - alpha_des. The
 //! seed's text says W_p has magnitude 50 "near 3 Hz"; the formula as printed peaks near
@@ -51,7 +51,7 @@ impl Zpk {
     }
 }
 
-/// Sensor-noise weight on each measurement (this project's choice, SPEC 2.5).
+/// Sensor-noise weight on each measurement (this project's choice, docs/model.md §8).
 pub const NOISE_WEIGHT: f64 = 0.01;
 
 /// The weights of a design.

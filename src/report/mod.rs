@@ -1,6 +1,6 @@
 //! The paper-reproduction report (`hyperlpv report`): the seed's Figs. 4, 6, 7, 8 and 9 for any
 //! controller file, as PNG and SVG, and `summary.md` / `summary.json` with the table
-//! "seed value | this project | note" (SPEC 6).
+//! "seed value | this project | note" (docs/results.md §2).
 
 pub mod plot;
 
@@ -15,7 +15,7 @@ use crate::study::trajectory::{simulate, InputTrajectory, Response};
 use crate::study::{Analysis, ScheduledLoop};
 use plot::{logspace, write_figure, Dash, Panel, Series, COLORS};
 
-/// The seed's own results (SPEC 6), the anchors the report compares against.
+/// The seed's own results (docs/results.md §2), the anchors the report compares against.
 pub mod seed {
     /// Seed Table 2 (rounded): (T degF, Hz, zeta).
     pub const TABLE_2: [(f64, f64, f64); 2] = crate::model::elastic::SEED_TABLE_2;
@@ -290,13 +290,13 @@ pub fn generate(dir: &Path, sl: &ScheduledLoop, a: &Analysis) -> Result<Summary>
         item: "mu upper bound, cold".into(),
         seed: seed::MU_COLD.to_string(),
         this_project: fmt_mu(a, 0),
-        note: "frozen temperature, robust performance structure of SPEC 4".into(),
+        note: "frozen temperature, robust-performance structure of docs/analysis.md §2".into(),
     });
     rows.push(SummaryRow {
         item: "mu upper bound, hot".into(),
         seed: seed::MU_HOT.to_string(),
         this_project: fmt_mu(a, last),
-        note: "frozen temperature, robust performance structure of SPEC 4".into(),
+        note: "frozen temperature, robust-performance structure of docs/analysis.md §2".into(),
     });
     rows.push(SummaryRow {
         item: "Fig. 9".into(),
