@@ -19,7 +19,7 @@
 //! | [`Block::FullComplex`] `{ rows: p, cols: q }` | p | q | a full complex `q x p` matrix |
 //!
 //! so a full block is given by the shape of ITS PART OF `M` (`p` outputs, `q` inputs). The
-//! robust-performance block of SPEC 4 (`w_perf = [d, n1, n2]` of size 3, `z_perf = [e_p, e_k]`
+//! robust-performance block of docs/analysis.md §2 (`w_perf = [d, n1, n2]` of size 3, `z_perf = [e_p, e_k]`
 //! of size 2) is `Block::FullComplex { rows: 2, cols: 3 }`.
 //!
 //! ## Zero padding
@@ -42,12 +42,23 @@ use nalgebra::Complex;
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Block {
     /// `delta I_size` with `delta` real (e.g. a parameter appearing `size` times).
-    RepeatedReal { size: usize },
+    RepeatedReal {
+        /// Number of repetitions of delta.
+        size: usize,
+    },
     /// `delta I_size` with `delta` complex. `size = 1` is a scalar complex block.
-    RepeatedComplex { size: usize },
+    RepeatedComplex {
+        /// Number of repetitions of delta.
+        size: usize,
+    },
     /// A full complex block: `rows` outputs `z` and `cols` inputs `w` of `M` (so the block of
     /// `Delta` is `cols x rows`). Need not be square.
-    FullComplex { rows: usize, cols: usize },
+    FullComplex {
+        /// Outputs z of M the block sees.
+        rows: usize,
+        /// Inputs w of M the block drives.
+        cols: usize,
+    },
 }
 
 impl Block {

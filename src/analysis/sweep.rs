@@ -1,6 +1,6 @@
 //! Frequency sweeps of the mu bounds with refinement near the peaks.
 //!
-//! The grid is log-spaced (default: 200 points over `1e-2 .. 1e3` rad/s, SPEC 4). Each
+//! The grid is log-spaced (default: 200 points over `1e-2 .. 1e3` rad/s, docs/analysis.md). Each
 //! frequency is warm-started from the previous one (upper bound: its `D, G` give a verified
 //! starting bound; lower bound: its power-iteration vectors are an extra start). After the
 //! grid, the upper-bound peak is refined by a golden-section search in `log w` over the
@@ -32,6 +32,7 @@ pub struct MuPoint {
 /// A sweep: points sorted by frequency and the two peaks.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MuSweep {
+    /// The evaluated frequencies with their bounds, sorted by frequency.
     pub points: Vec<MuPoint>,
     /// `(w, value)` of the largest upper bound.
     pub upper_peak: (f64, f64),
@@ -46,7 +47,9 @@ pub struct MuSweep {
 /// Sweep options.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MuSweepOptions {
+    /// Options of the D-G upper bound at each frequency.
     pub upper: MuUpperOptions,
+    /// Options of the power-iteration lower bound at each frequency.
     pub lower: MuLowerOptions,
     /// Refine near the peaks.
     pub refine: bool,
@@ -85,7 +88,7 @@ pub fn log_grid(w_min: f64, w_max: f64, n: usize) -> Result<Vec<f64>> {
         .collect())
 }
 
-/// The SPEC 4 grid: 200 log-spaced points over `1e-2 .. 1e3` rad/s.
+/// The default grid (docs/analysis.md §5): 200 log-spaced points over `1e-2 .. 1e3` rad/s.
 pub fn default_grid() -> Vec<f64> {
     log_grid(1e-2, 1e3, 200).expect("valid constants")
 }

@@ -1,6 +1,6 @@
 //! The paper-reproduction report (`hyperlpv report`): the seed's Figs. 4, 6, 7, 8 and 9 for any
 //! controller file, as PNG and SVG, and `summary.md` / `summary.json` with the table
-//! "seed value | this project | note" (SPEC 6).
+//! "seed value | this project | note" (docs/results.md §2).
 
 pub mod plot;
 
@@ -15,7 +15,7 @@ use crate::study::trajectory::{simulate, InputTrajectory, Response};
 use crate::study::{Analysis, ScheduledLoop};
 use plot::{logspace, write_figure, Dash, Panel, Series, COLORS};
 
-/// The seed's own results (SPEC 6), the anchors the report compares against.
+/// The seed's own results (docs/results.md §2), the anchors the report compares against.
 pub mod seed {
     /// Seed Table 2 (rounded): (T degF, Hz, zeta).
     pub const TABLE_2: [(f64, f64, f64); 2] = crate::model::elastic::SEED_TABLE_2;
@@ -32,22 +32,31 @@ pub mod seed {
 /// One row of the summary table.
 #[derive(Debug, Clone, Serialize)]
 pub struct SummaryRow {
+    /// What is compared.
     pub item: String,
+    /// The seed's value, as printed there.
     pub seed: String,
+    /// This project's value.
     pub this_project: String,
+    /// Why they differ, or how the value was obtained.
     pub note: String,
 }
 
 /// `summary.json`.
 #[derive(Debug, Clone, Serialize)]
 pub struct Summary {
+    /// The comparison table.
     pub rows: Vec<SummaryRow>,
+    /// The analysis the figures were drawn from.
     pub analysis: Analysis,
+    /// File names of the figures written.
     pub figures: Vec<String>,
     /// Fig. 9 measures: peak-to-peak of alpha minus its 1 s moving average after 1 s (the
     /// residual oscillation), open and closed loop, and the max |alpha - alpha_des| closed loop.
     pub fig9_open_loop_oscillation_rad: f64,
+    /// The same residual oscillation, closed loop (rad).
     pub fig9_closed_loop_oscillation_rad: f64,
+    /// Largest |alpha - alpha_des| of the closed loop (rad).
     pub fig9_closed_loop_max_tracking_error_rad: f64,
 }
 
@@ -281,13 +290,13 @@ pub fn generate(dir: &Path, sl: &ScheduledLoop, a: &Analysis) -> Result<Summary>
         item: "mu upper bound, cold".into(),
         seed: seed::MU_COLD.to_string(),
         this_project: fmt_mu(a, 0),
-        note: "frozen temperature, robust performance structure of SPEC 4".into(),
+        note: "frozen temperature, robust-performance structure of docs/analysis.md §2".into(),
     });
     rows.push(SummaryRow {
         item: "mu upper bound, hot".into(),
         seed: seed::MU_HOT.to_string(),
         this_project: fmt_mu(a, last),
-        note: "frozen temperature, robust performance structure of SPEC 4".into(),
+        note: "frozen temperature, robust-performance structure of docs/analysis.md §2".into(),
     });
     rows.push(SummaryRow {
         item: "Fig. 9".into(),
