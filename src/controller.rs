@@ -3,7 +3,7 @@
 //! JSON, matrices as arrays of rows. Written by `hyperlpv synth`, read by the FMU at
 //! `fmi2Instantiate` (from `resources/controller.json`) and by `hyperlpv analyze/report`.
 //! The `design` section records every design choice, so that the FMU scales its uncertainty
-//! parameters by the levels the controller was designed for (SPEC 5).
+//! parameters by the levels the controller was designed for (docs/controller-file.md §4).
 
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
@@ -65,7 +65,7 @@ pub struct ControllerMatrices {
     pub D: Rows,
 }
 
-/// The generalized plant at one vertex as the controller file stores it (rows; SPEC 2.6
+/// The generalized plant at one vertex as the controller file stores it (rows; docs/interconnection.md §2
 /// channels, states in the synthesis coordinates).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[allow(non_snake_case)]
@@ -89,7 +89,7 @@ pub struct Vertex {
     pub generalized_plant: PlantRows,
 }
 
-/// Every design choice the controller came from (SPEC 5). Filled by synthesis.
+/// Every design choice the controller came from (docs/controller-file.md §4). Filled by synthesis.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Design {
     /// W_p as (numerator, denominator) polynomial coefficients, highest power first.

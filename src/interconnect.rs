@@ -1,4 +1,4 @@
-//! The generalized plant: the polytopic data type used by synthesis, and the SPEC 2.6
+//! The generalized plant: the polytopic data type used by synthesis, and the (docs/interconnection.md §2)
 //! interconnection of the hypersonic model (reconstruction of the seed's Fig. 5).
 //!
 //! # Channels
@@ -20,7 +20,7 @@
 //! e_p   = W_p (alpha - alpha_des) e_k = W_k u
 //! ```
 //!
-//! with `l_r = 0.20`, `l_i = 0.05` by default (SPEC 2.4). The uncertainty closes as
+//! with `l_r = 0.20`, `l_i = 0.05` by default (docs/model.md §7). The uncertainty closes as
 //! `w_d1 = delta1 z_d1`, `w_d2 = delta2 z_d2`, `w_c = Delta_c z_c`. The state is
 //! `x = [x_r, x_e, x_rd, x_ed, x_p, x_k]` (`x_p`, `x_k` the states of the balanced
 //! realizations of `W_p`, `W_k`), then scaled by one diagonal similarity `x = S x_s` common to
@@ -272,7 +272,7 @@ impl GeneralizedPlant {
             .collect::<Result<Vec<_>>>()?;
         VertexSystem::new(self.parameters.clone(), vs)?.with_channels(channels)
     }
-    /// The SPEC 2.6 channel names of the hypersonic interconnection.
+    /// The channel names (docs/interconnection.md §1) of the hypersonic interconnection.
     pub fn spec_channels() -> Channels {
         Channels::new(&W_NAMES, &U_NAMES, &Z_NAMES, &Y_NAMES)
     }
@@ -293,11 +293,11 @@ impl GeneralizedPlant {
     }
 }
 
-/// Names of the exogenous inputs (SPEC 2.6).
+/// Names of the exogenous inputs (docs/interconnection.md §1).
 pub const W_NAMES: [&str; 8] = [
     "w_d1_1", "w_d1_2", "w_d2_1", "w_d2_2", "w_c", "d", "n1", "n2",
 ];
-/// Names of the regulated outputs (SPEC 2.6).
+/// Names of the regulated outputs (docs/interconnection.md §1).
 pub const Z_NAMES: [&str; 7] = ["z_d1_1", "z_d1_2", "z_d2_1", "z_d2_2", "z_c", "e_p", "e_k"];
 /// Names of the measurements: y1 = alpha_meas, y2 = alpha_des (rad).
 pub const Y_NAMES: [&str; 2] = ["alpha_meas", "alpha_des"];
@@ -370,7 +370,7 @@ pub fn state_names(d: &InterconnectionDesign) -> Result<Vec<String>> {
     Ok(v)
 }
 
-/// The SPEC 2.6 generalized plant at temperature `t` (degF), unscaled states.
+/// The generalized plant (docs/interconnection.md §2) at temperature `t` (degF), unscaled states.
 pub fn plant_at_unscaled(d: &InterconnectionDesign, t: f64) -> Result<FrozenPlant> {
     let b = blocks(d)?;
     assemble(d, &b, t)
@@ -517,7 +517,7 @@ pub struct ScaledPlant {
 }
 
 impl ScaledPlant {
-    /// Assemble the SPEC 2.6 plant at the temperature-box corners and scale its states.
+    /// Assemble the plant of docs/interconnection.md §2 at the temperature-box corners and scale its states.
     pub fn new(design: &InterconnectionDesign) -> Result<Self> {
         let b = blocks(design)?;
         let parameters = ParameterBox::single(
@@ -561,7 +561,7 @@ mod tests {
     fn default_plant_dimensions_and_constant_b2_c2() {
         let sp = ScaledPlant::new(&InterconnectionDesign::default()).unwrap();
         let p = &sp.plant;
-        // the vertex-system form with the SPEC 2.6 partition goes back to the same plant
+        // the vertex-system form with the docs/interconnection.md §2 partition goes back to the same plant
         let vs = p.to_system(GeneralizedPlant::spec_channels()).unwrap();
         assert_eq!(&GeneralizedPlant::from_system(&vs).unwrap(), p);
         assert_eq!((p.nw(), p.nz(), p.nu(), p.ny()), (8, 7, 1, 2));

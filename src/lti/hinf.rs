@@ -14,7 +14,7 @@ use super::linalg::{sigma_max_complex, singular_values};
 use super::ss::StateSpace;
 use crate::error::{Error, Result};
 
-/// Default relative tolerance of [`hinf_norm`] (SPEC section 4).
+/// Default relative tolerance of [`hinf_norm`] (docs/analysis.md §1).
 pub const HINF_RTOL: f64 = 1e-6;
 
 /// Result of [`hinf_norm`].
@@ -414,7 +414,7 @@ mod tests {
 
     #[test]
     fn seed_weights_against_tf_sweep() {
-        // SPEC 2.5 weights through their balanced realizations, against a dense sweep of the
+        // docs/model.md §8 weights through their balanced realizations, against a dense sweep of the
         // rational function itself (Horner): W_k tends to 100 as w -> inf, W_p peaks near 1 rad/s.
         let wk = TransferFunction::from_zpk(&[-25.0, -1.0], &[-1000.0, -0.03], 100.0).unwrap();
         let wp = TransferFunction::from_zpk(&[-100.0, -0.01], &[-1.0, -1.0], 1.0).unwrap();

@@ -144,7 +144,7 @@ mod tests {
     use crate::lti::lyap::{controllability_gramian, observability_gramian};
 
     fn w_k() -> TransferFunction {
-        // SPEC 2.5: W_k = 100 (s + 25)(s + 1) / ((s + 1000)(s + 0.03)).
+        // docs/model.md §8: W_k = 100 (s + 25)(s + 1) / ((s + 1000)(s + 0.03)).
         TransferFunction::from_zpk(&[-25.0, -1.0], &[-1000.0, -0.03], 100.0).unwrap()
     }
 

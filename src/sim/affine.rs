@@ -1,7 +1,7 @@
 //! Linear systems affine in one scheduling parameter T:
 //! `x' = (A0 + T A1) x + (B0 + T B1) w`, `y = (C0 + T C1) x + (D0 + T D1) w`.
 //!
-//! The closed loop of SPEC 5 has exactly this form: the elastic mode is affine in T, the
+//! The closed loop of docs/simulation.md §2 has exactly this form: the elastic mode is affine in T, the
 //! scheduled controller K(T) interpolates its vertex controllers affinely in T, and the only
 //! products of T-dependent blocks with each other would come from D_K(T) times a T-dependent
 //! plant output map, which does not occur (C_e, C_r and the measurement gain do not depend on T).

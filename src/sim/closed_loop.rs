@@ -1,4 +1,4 @@
-//! Assembly of the closed loop of SPEC 5 into one affine-in-T system.
+//! Assembly of the closed loop of docs/simulation.md §2 into one affine-in-T system.
 //!
 //! States `x = [x_r (5), x_e (2), x_dr (5), x_de (2), x_K (n_K)]`: the augmented rigid body,
 //! the (perturbed) elastic mode, the desired model's rigid body and desired elastic mode, the
@@ -258,7 +258,7 @@ fn check_settings(settings: &LoopSettings) -> Result<()> {
 const NW: usize = 1;
 const NY: usize = 2;
 
-/// The open loop of SPEC 5 as a generalized plant affine in T, `P(T) = P0 + T P1`, returned
+/// The open loop of docs/simulation.md §2 as a generalized plant affine in T, `P(T) = P0 + T P1`, returned
 /// as `(P0, P1)`: states `[x_r, x_e, x_dr, x_de]`, inputs `[d; u]`, outputs
 /// `[the out rows; y = (alpha_meas, alpha_des)]`, `D22 = 0`. Only the elastic block of A
 /// depends on T.
@@ -339,7 +339,7 @@ pub fn open_loop(
     Ok((p0, p1))
 }
 
-/// The closed loop of SPEC 5 as an affine-in-T system (input d, outputs [`out`]), derived
+/// The closed loop of docs/simulation.md §2 as an affine-in-T system (input d, outputs [`out`]), derived
 /// from the crate's one closed-loop builder: `F_l(P(T), K(T))` with [`open_loop`] and the
 /// scheduled controller ([`crate::lti::ops::lft_lower`], D22 = 0). The lower LFT is affine
 /// in (P's T-dependent blocks, K) when `B2, C2, D12, D21` do not depend on T (here they do

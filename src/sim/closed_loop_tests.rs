@@ -1,4 +1,4 @@
-//! Tests of the closed loop of SPEC 5 against the lower LFT: the derived affine form against
+//! Tests of the closed loop of docs/simulation.md §2 against the lower LFT: the derived affine form against
 //! the former explicit assembly (coefficients and a Fig. 9 trajectory), and against frozen
 //! lower LFTs at several temperatures for every scheduling mode.
 
@@ -105,7 +105,7 @@ mod against_lft {
     use crate::lti::ops::lft_lower;
     use crate::sim::fixture;
 
-    /// The open loop of SPEC 5 as a generalized plant at T: states [x_r, x_e, x_dr, x_de],
+    /// The open loop of docs/simulation.md §2 as a generalized plant at T: states [x_r, x_e, x_dr, x_de],
     /// inputs [d; u], outputs [the `out` rows; y = (alpha_meas, alpha_des)], D22 = 0.
     fn open_loop(plant: &PhysicalPlant, s: &LoopSettings, t: f64) -> StateSpace {
         use states::*;

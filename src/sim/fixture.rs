@@ -79,7 +79,7 @@ pub fn fixture_controller() -> ControllerFile {
         y_names: vec!["alpha_meas".into(), "alpha_des".into()],
         u_names: vec!["u".into()],
         design: Design {
-            // design levels of the seed (SPEC 2.4, 2.5): the FMU scales its deltas by these
+            // design levels of the seed (docs/model.md §7, §8): the FMU scales its deltas by these
             w_p: (vec![1.0, 100.01, 1.0], vec![1.0, 2.0, 1.0]),
             w_k: (vec![100.0, 2600.0, 2500.0], vec![1.0, 1000.03, 30.0]),
             damping_uncertainty: 0.20,

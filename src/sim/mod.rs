@@ -1,4 +1,4 @@
-//! Closed-loop simulation core (SPEC 5), shared by the FMU (`fmi/`) and by analysis.
+//! Closed-loop simulation core (docs/simulation.md §2), shared by the FMU (`fmi/`) and by analysis.
 //!
 //! - [`affine`]: a linear system whose matrices are affine in one scheduling parameter,
 //!   `x' = (A0 + T A1) x + (B0 + T B1) w`, `y = (C0 + T C1) x + (D0 + T D1) w`;

@@ -1,4 +1,4 @@
-//! The plant data the closed loop of SPEC 5 needs, as plain matrices and coefficients.
+//! The plant data the closed loop of docs/simulation.md §2 needs, as plain matrices and coefficients.
 //!
 //! Filled from [`crate::model`] (every number lives there once, with its provenance) and from
 //! the controller file's `design` section (uncertainty levels, W_c, desired mode), so that the

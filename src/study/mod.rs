@@ -1,8 +1,8 @@
 //! The robustness study of a synthesized controller, from its controller file alone: what
-//! `hyperlpv analyze` prints and `hyperlpv report` plots (seed Figs. 4, 6-9, SPEC 4 and 6).
+//! `hyperlpv analyze` prints and `hyperlpv report` plots (seed Figs. 4, 6-9, docs/analysis.md §6 and docs/results.md).
 //!
 //! The file carries the generalized plant at each vertex (inputs [w; u], outputs [z; y] of
-//! SPEC 2.6) and the vertex controllers. Both are affine in temperature, so the frozen plant
+//! docs/interconnection.md §2) and the vertex controllers. Both are affine in temperature, so the frozen plant
 //! and controller at any T are the multilinear (here affine) interpolation of the vertices,
 //! exactly; the closed loop is the lower LFT `M(T) = F_l(P(T), K(T))`.
 
@@ -86,7 +86,7 @@ impl ScheduledLoop {
         ops::lft_lower(&self.plant_at(theta)?, &self.controller_at(theta)?)
     }
 
-    /// The robust-performance block structure of SPEC 4, read off the channel names:
+    /// The robust-performance block structure of docs/analysis.md, read off the channel names:
     /// delta1 I2 (real), delta2 I2 (real), Delta_c (1x1 complex), and the performance block
     /// (full complex, w_perf = [d, n1, n2] -> z_perf = [e_p, e_k]).
     pub fn rp_structure(&self) -> Result<BlockStructure> {
@@ -190,7 +190,7 @@ pub struct AnalyzeOptions {
 
 impl Default for AnalyzeOptions {
     /// 11 temperatures over [0, 5000] degF, 200 log-spaced frequencies over 1e-2..1e3 rad/s
-    /// (SPEC 4), refined near the peaks.
+    /// (docs/analysis.md), refined near the peaks.
     fn default() -> Self {
         AnalyzeOptions {
             temperatures: (0..=10).map(|k| 500.0 * k as f64).collect(),
@@ -350,7 +350,7 @@ mod tests {
         DMatrix::from_fn(r, c, |_, _| rng.random_range(-1.0..1.0))
     }
 
-    /// A random two-vertex file with the SPEC 2.6 channel names (n = 4, nk = 3).
+    /// A random two-vertex file with the docs/interconnection.md §2 channel names (n = 4, nk = 3).
     fn random_file(rng: &mut ChaCha8Rng) -> ControllerFile {
         let mut f = crate::sim::fixture::fixture_controller();
         let names = |v: &[&str]| v.iter().map(|s| s.to_string()).collect::<Vec<_>>();
@@ -433,7 +433,7 @@ mod tests {
             let e = (cl.freq_response(w).unwrap() - explicit.freq_response(w).unwrap()).norm();
             assert!(e < 1e-10, "w = {w}: {e}");
         }
-        // RP structure of SPEC 4 read off the names
+        // RP structure of docs/analysis.md read off the names
         let s = sl.rp_structure().unwrap();
         assert_eq!(
             s.blocks(),

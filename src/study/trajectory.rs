@@ -111,7 +111,7 @@ pub struct Response {
     pub elevon_rad: Vec<f64>,
 }
 
-/// Simulate the closed loop of SPEC 5 with `settings` along `input`.
+/// Simulate the closed loop of docs/simulation.md §2 with `settings` along `input`.
 pub fn simulate(
     file: &ControllerFile,
     settings: &LoopSettings,

@@ -1,5 +1,5 @@
 //! Polytopic LPV H-infinity synthesis (change of variables, Scherer-Gahinet-Chilali 1997)
-//! and the independent closed-loop bounded-real certificate (SPEC 3).
+//! and the independent closed-loop bounded-real certificate (docs/synthesis.md).
 //!
 //! # Generalized plant
 //!
