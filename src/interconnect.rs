@@ -1,5 +1,6 @@
-//! The generalized plant: the polytopic data type used by synthesis, and the (docs/interconnection.md §2)
-//! interconnection of the hypersonic model (reconstruction of the seed's Fig. 5).
+//! The generalized plant: the polytopic data type used by synthesis, and the generalized plant
+//! interconnection of the hypersonic model (docs/interconnection.md §2; reconstruction of the
+//! seed's Fig. 5).
 //!
 //! # Channels
 //!
