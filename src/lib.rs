@@ -21,6 +21,7 @@ pub mod analysis;
 #[cfg(feature = "cli")]
 pub mod cli;
 pub mod controller;
+pub mod fmu;
 pub mod interconnect;
 #[cfg(all(feature = "sdp", feature = "report"))]
 pub mod report;

@@ -11,9 +11,11 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::OnceLock;
 
-use hyperlpv::cli::fmu::{build_library, workspace_root, write_fmu};
+use hyperlpv::fmu::description::GenerationInfo;
+use hyperlpv::fmu::guid::guid;
+use hyperlpv::fmu::models::closed_loop;
+use hyperlpv::fmu::package::{build_library, workspace_root, write_fmu};
 use hyperlpv::sim::fixture::fixture_controller;
-use hyperlpv::sim::interface::{guid, GenerationInfo, Variant};
 
 struct Packaged {
     library: PathBuf,
@@ -26,7 +28,7 @@ fn packaged() -> &'static Packaged {
     static P: OnceLock<Packaged> = OnceLock::new();
     P.get_or_init(|| {
         let root = workspace_root();
-        let (library, header) = build_library(&root).expect("build the FMU library");
+        let lib = build_library(&root).expect("build the FMU library");
         let out = root.join("target").join("fmu-test");
         let file = fixture_controller();
         let bytes = file.to_json().into_bytes();
@@ -36,26 +38,17 @@ fn packaged() -> &'static Packaged {
             version: "test".into(),
         };
         let fmu = out.join("HypersonicLPV.fmu");
-        write_fmu(
-            Variant::ClosedLoop,
-            &fmu,
-            &file,
-            &bytes,
-            &library,
-            &header,
-            &info,
-        )
-        .expect("package");
+        write_fmu(&closed_loop::INFO, &fmu, &file, &bytes, &lib, &info).expect("package");
         // unzip
         let fmu_dir = out.join("HypersonicLPV");
         let _ = std::fs::remove_dir_all(&fmu_dir);
         let mut z = zip::ZipArchive::new(std::fs::File::open(&fmu).unwrap()).unwrap();
         z.extract(&fmu_dir).unwrap();
         Packaged {
-            library,
-            header,
+            header: lib.header.clone().expect("the cargo route finds the header"),
+            library: lib.path,
             fmu_dir,
-            guid: guid(Variant::ClosedLoop, &bytes),
+            guid: guid(&closed_loop::INFO, &bytes),
         }
     })
 }
@@ -230,4 +223,65 @@ fn ldd_lists_only_the_c_runtime() {
         "{text}"
     );
     assert!(p.library.exists());
+}
+
+/// The installed route: `hyperlpv fmu --library PATH` with a plain `.so` copied outside the
+/// source tree, run from a directory outside the source tree, writes both FMUs under
+/// `./target/fmu/` there; without a header beside the library they are packaged without it
+/// (and the program says so), with one they carry it.
+#[test]
+fn packages_a_plain_so_from_outside_the_source_tree() {
+    let p = packaged();
+    let dir = std::env::temp_dir().join(format!("hyperlpv-plain-so-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let libdir = dir.join("opt");
+    let work = dir.join("work");
+    std::fs::create_dir_all(&libdir).unwrap();
+    std::fs::create_dir_all(&work).unwrap();
+    assert!(!work.starts_with(workspace_root()));
+    let so = libdir.join("libhyperlpv_fmi.so");
+    std::fs::copy(&p.library, &so).unwrap();
+    let run = || {
+        let o = Command::new(env!("CARGO_BIN_EXE_hyperlpv"))
+            .current_dir(&work)
+            .args(["fmu", "--fixture-controller", "--library"])
+            .arg(&so)
+            .output()
+            .expect("run hyperlpv fmu");
+        assert!(
+            o.status.success(),
+            "hyperlpv fmu failed:\n{}\n{}",
+            String::from_utf8_lossy(&o.stdout),
+            String::from_utf8_lossy(&o.stderr)
+        );
+        String::from_utf8_lossy(&o.stderr).to_string()
+    };
+    let names = |fmu: &Path| {
+        let z = zip::ZipArchive::new(std::fs::File::open(fmu).unwrap()).unwrap();
+        z.file_names().map(String::from).collect::<Vec<_>>()
+    };
+    let stderr = run();
+    assert!(stderr.contains("without it"), "{stderr}");
+    for (id, fmu) in [
+        ("HypersonicLPV", work.join("target/fmu/HypersonicLPV.fmu")),
+        (
+            "HypersonicLPVController",
+            work.join("target/fmu/HypersonicLPVController.fmu"),
+        ),
+    ] {
+        let n = names(&fmu);
+        assert!(n.contains(&format!("binaries/linux64/{id}.so")), "{n:?}");
+        assert!(n.contains(&"modelDescription.xml".to_string()), "{n:?}");
+        assert!(!n.iter().any(|f| f.ends_with(".h")), "{n:?}");
+    }
+    // a header beside the library is packaged
+    std::fs::copy(&p.header, libdir.join("HypersonicLPV_fmi2.h")).unwrap();
+    let stderr = run();
+    assert!(!stderr.contains("without it"), "{stderr}");
+    let n = names(&work.join("target/fmu/HypersonicLPV.fmu"));
+    assert!(
+        n.contains(&"documentation/HypersonicLPV_fmi2.h".to_string()),
+        "{n:?}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -10,8 +10,8 @@ use std::process::Command;
 use std::sync::{Arc, Barrier};
 
 use fmu_dl::{unzipped, Instance, Lib, FMI2_OK, OUTPUTS};
-use hyperlpv::cli::fmu::{build_library, workspace_root};
-use hyperlpv::sim::interface::vr;
+use hyperlpv::fmu::models::closed_loop::variables::vr;
+use hyperlpv::fmu::package::{build_library, workspace_root};
 
 const N: usize = 64;
 const H: f64 = 1e-3;
@@ -108,7 +108,10 @@ fn sixty_four_instances_in_parallel_threads_equal_serial_runs_bit_for_bit() {
 fn c_host_dlopen_dlclose_100_times() {
     let fmu = unzipped("dlopen");
     let root = workspace_root();
-    let (_lib, header) = build_library(&root).expect("build the FMU library");
+    let header = build_library(&root)
+        .expect("build the FMU library")
+        .header
+        .expect("the cargo route finds the header");
     let exe = root.join("target/fmu-test-dl/dlopen_loop");
     let o = Command::new("cc")
         .args([

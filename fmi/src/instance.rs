@@ -1,4 +1,7 @@
-//! One FMU instance, in safe Rust: variables, state machine, simulation, saved states.
+//! One FMU instance, in safe Rust, generic over the model: the state machine, time, logging
+//! and saved states are here; variables, simulation and the model's part of a saved state
+//! belong to the model ([`hyperlpv::fmu::FmuModel`]), chosen at instantiation by the GUID
+//! from the registry [`hyperlpv::fmu::models::MODELS`].
 //!
 //! Semantics fixed by SPEC 5 where the standard leaves room:
 //! - a call in a state where the standard does not allow it, a NULL pointer or an unknown
@@ -16,71 +19,39 @@
 
 use std::path::Path;
 
-use nalgebra::DVector;
+use hyperlpv::fmu::guid::guid;
+use hyperlpv::fmu::model::SetReport;
+use hyperlpv::fmu::models::{by_guid, MODELS};
+use hyperlpv::fmu::{FmuModel, ModelError, ModelInfo, Phase, Resources, CONTROLLER_FILE};
 
-use hyperlpv::controller::ControllerFile;
-use hyperlpv::sim::closed_loop::{closed_loop, out};
-use hyperlpv::sim::interface::{self, guid, Causality, VarDef, VarType, Variant, LOG_CATEGORIES};
-use hyperlpv::sim::{AffineLinear, LoopSettings, PlantData, ScheduledController, Scheduling};
-use hyperlpv::sim::{ZohPropagator, ZohTolerance};
-
-use crate::fsm::{allowed, settable, Call, State};
-use crate::log::Logger;
+use crate::fsm::{allowed, Call, State};
+use crate::log::{Category, Logger, LOG_CATEGORIES};
 use crate::snapshot::Snapshot;
 use crate::types::fmi2Status::{self, *};
-
-/// Name of the controller file inside `resources/`.
-pub const CONTROLLER_FILE: &str = "controller.json";
-
-/// Index of `logCalls` in [`LOG_CATEGORIES`].
-const LOG_CALLS: usize = 4;
 
 /// Relative tolerance on the communication point.
 pub const TIME_TOLERANCE: f64 = 1e-9;
 
-/// The simulation model derived from the parameters (rebuilt when they change).
-struct Model {
-    sys: AffineLinear,
-    prop: ZohPropagator,
-}
-
 /// An FMU instance.
 pub struct Instance {
-    variant: Variant,
-    vars: Vec<VarDef>,
+    model: Box<dyn FmuModel>,
     guid: String,
     logger: Logger,
     logging_on: bool,
     categories: Vec<bool>,
     instantiation_logging: bool,
-    plant: Option<PlantData>,
-    controller: ScheduledController,
-    nx: usize,
-    /// Everything a saved state holds.
-    s: Snapshot,
-    model: Option<Model>,
-    /// The parameters changed since the model was built.
-    model_dirty: bool,
-    y: Vec<f64>,
-    /// Positions in the variable table of the model's inputs: [temperature, w...].
-    input_idx: Vec<usize>,
-    w: Vec<f64>,
-    x: DVector<f64>,
-}
-
-fn category_of(status: fmi2Status) -> &'static str {
-    match status {
-        fmi2OK | fmi2Pending => "logCalls",
-        fmi2Warning => "logStatusWarning",
-        fmi2Discard => "logStatusDiscard",
-        fmi2Error => "logStatusError",
-        fmi2Fatal => "logStatusFatal",
-    }
+    state: State,
+    time: f64,
+    start_time: f64,
+    stop_time: Option<f64>,
+    /// The strings last returned by fmi2GetString (valid until the next one).
+    strings: Vec<std::ffi::CString>,
 }
 
 impl Instance {
-    /// fmi2Instantiate in safe Rust: load the controller from `resource_dir`, recompute the
-    /// GUID and refuse a mismatch. Errors are returned as text for the boundary to log.
+    /// fmi2Instantiate in safe Rust: load the controller from `resource_dir`, find the model
+    /// whose GUID matches and instantiate it. Errors are returned as text for the boundary to
+    /// log.
     pub fn new(
         fmu_guid: &str,
         resource_dir: &Path,
@@ -97,169 +68,78 @@ impl Instance {
                 ))
             }
         };
-        let variant = match Variant::all().into_iter().find(|v| guid(*v, &bytes) == fmu_guid) {
-            Some(v) => v,
-            None => {
-                return Err((
-                    logger,
-                    format!(
-                        "GUID mismatch: the host passed {fmu_guid}, but {} hashes to {} (HypersonicLPV) / {} \
-                         (HypersonicLPVController): wrong modelDescription.xml or a modified controller file",
-                        path.display(),
-                        guid(Variant::ClosedLoop, &bytes),
-                        guid(Variant::Controller, &bytes)
-                    ),
-                ))
-            }
-        };
-        let text = match std::str::from_utf8(&bytes) {
-            Ok(t) => t,
-            Err(_) => return Err((logger, format!("{} is not UTF-8", path.display()))),
-        };
-        let file = match ControllerFile::from_json(text) {
-            Ok(f) => f,
-            Err(e) => {
-                return Err((
-                    logger,
-                    format!("invalid controller file {}: {e}", path.display()),
-                ))
-            }
-        };
-        let controller = match ScheduledController::from_file(&file) {
-            Ok(k) => k,
-            Err(e) => return Err((logger, format!("unusable controller: {e}"))),
-        };
-        if (controller.t_lo, controller.t_hi) != interface::T_RANGE {
+        let Some(info) = by_guid(fmu_guid, &bytes) else {
+            let known: Vec<String> = MODELS
+                .iter()
+                .map(|m| format!("{} ({})", guid(m, &bytes), m.model_identifier))
+                .collect();
             return Err((
                 logger,
                 format!(
-                    "the controller is scheduled on [{}, {}] but the FMU's temperature input covers [{}, {}] degF",
-                    controller.t_lo,
-                    controller.t_hi,
-                    interface::T_RANGE.0,
-                    interface::T_RANGE.1
+                    "GUID mismatch: the host passed {fmu_guid}, but {} hashes to {}: wrong \
+                     modelDescription.xml or a modified controller file",
+                    path.display(),
+                    known.join(" / ")
                 ),
             ));
-        }
-        let plant = match variant {
-            Variant::ClosedLoop => {
-                match hyperlpv::sim::plant::from_model_and_design(&file.design) {
-                    Ok(p) => Some(p),
-                    Err(e) => {
-                        return Err((logger, format!("plant from the controller's design: {e}")))
-                    }
-                }
-            }
-            Variant::Controller => None,
         };
-        let nx = match variant {
-            Variant::ClosedLoop => {
-                hyperlpv::sim::closed_loop::states::CONTROLLER + controller.order()
-            }
-            Variant::Controller => controller.order(),
+        let res = Resources {
+            controller_path: &path,
+            controller_bytes: &bytes,
         };
-        let vars = variant.variables();
-        let ny = match variant {
-            Variant::ClosedLoop => out::COUNT,
-            Variant::Controller => 1,
+        let model = match (info.instantiate)(&res) {
+            Ok(m) => m,
+            Err(e) => return Err((logger, e.message().to_string())),
         };
-        let mut inst = Instance {
-            variant,
+        Ok(Instance {
+            model,
             guid: fmu_guid.to_string(),
             logger,
             logging_on,
             categories: vec![true; LOG_CATEGORIES.len()],
             instantiation_logging: logging_on,
-            plant,
-            controller,
-            nx,
-            s: Snapshot {
-                guid: fmu_guid.to_string(),
-                state: State::Instantiated,
-                time: 0.0,
-                start_time: 0.0,
-                stop_time: None,
-                values: Vec::new(),
-                x: Vec::new(),
-            },
-            model: None,
-            model_dirty: true,
-            y: vec![0.0; ny],
-            input_idx: Vec::new(),
-            w: Vec::new(),
-            x: DVector::zeros(nx),
-            vars,
-        };
-        let names: &[&str] = match variant {
-            Variant::ClosedLoop => &["temperature", "elevon_cmd"],
-            Variant::Controller => &["temperature", "alpha_measured", "alpha_desired"],
-        };
-        inst.input_idx = names
-            .iter()
-            .map(|n| {
-                inst.vars
-                    .iter()
-                    .position(|v| v.name == *n)
-                    .expect("input of the table")
-            })
-            .collect();
-        inst.w = vec![0.0; names.len() - 1];
-        inst.s = inst.initial_snapshot();
-        Ok(inst)
-    }
-
-    fn initial_snapshot(&self) -> Snapshot {
-        Snapshot {
-            guid: self.guid.clone(),
             state: State::Instantiated,
             time: 0.0,
             start_time: 0.0,
             stop_time: None,
-            values: self
-                .vars
-                .iter()
-                .map(|v| {
-                    if v.causality == Causality::Output {
-                        0.0
-                    } else {
-                        v.start.unwrap_or(0.0)
-                    }
-                })
-                .collect(),
-            x: vec![0.0; self.nx],
-        }
+            strings: Vec::new(),
+        })
     }
 
-    /// The variant (which FMU this instance is).
-    pub fn variant(&self) -> Variant {
-        self.variant
+    /// Keep `strings` alive until the next call and return pointers to them.
+    pub fn hold_strings(&mut self, strings: Vec<String>) -> Vec<*const std::os::raw::c_char> {
+        self.strings = strings
+            .into_iter()
+            .map(|s| std::ffi::CString::new(s.replace('\0', " ")).expect("NUL bytes replaced"))
+            .collect();
+        self.strings.iter().map(|s| s.as_ptr()).collect()
+    }
+
+    /// Which model this instance is.
+    pub fn info(&self) -> &'static ModelInfo {
+        self.model.info()
     }
 
     /// Current state of the state machine.
     pub fn state(&self) -> State {
-        self.s.state
+        self.state
     }
 
     /// Log at `status` (status messages always go to the host's logger; `logCalls` only
     /// with debug logging on).
     pub fn log(&self, status: fmi2Status, message: &str) {
-        let cat = category_of(status);
-        let k = LOG_CATEGORIES
-            .iter()
-            .position(|(n, _)| *n == cat)
-            .unwrap_or(0);
-        let is_call = cat == "logCalls";
-        if is_call && !(self.logging_on && self.categories[k]) {
+        let cat = Category::of(status);
+        if cat == Category::Calls && !(self.logging_on && self.categories[cat.index()]) {
             return;
         }
-        self.logger.log(status, cat, message);
+        self.logger.log(status, cat.name(), message);
     }
 
     /// Log a refusal and return `status`.
     pub fn refuse(&self, status: fmi2Status, call: &str, reason: &str) -> fmi2Status {
         self.log(
             status,
-            &format!("{call}: {reason} (state {})", self.s.state.name()),
+            &format!("{call}: {reason} (state {})", self.state.name()),
         );
         status
     }
@@ -271,16 +151,24 @@ impl Instance {
             call,
             &format!("{reason}; the instance enters the Error state (fmi2Reset or fmi2SetFMUstate recovers)"),
         );
-        self.s.state = State::Error;
+        self.state = State::Error;
         status
+    }
+
+    /// A model error: a refusal changes nothing, a failure enters the Error state.
+    fn model_error(&mut self, call: &str, e: ModelError) -> fmi2Status {
+        match e {
+            ModelError::Refused(m) => self.refuse(fmi2Error, call, &m),
+            ModelError::Failed(m) => self.fail(call, &m),
+        }
     }
 
     /// Check that `call` is allowed now; log and return fmi2Error if not.
     pub fn check(&self, call: Call, name: &str) -> Result<(), fmi2Status> {
-        if self.logging_on && self.categories[LOG_CALLS] {
-            self.log(fmi2OK, &format!("{name} (state {})", self.s.state.name()));
+        if self.logging_on && self.categories[Category::Calls.index()] {
+            self.log(fmi2OK, &format!("{name} (state {})", self.state.name()));
         }
-        if allowed(call, self.s.state) {
+        if allowed(call, self.state) {
             Ok(())
         } else {
             Err(self.refuse(fmi2Error, name, "not allowed in this state"))
@@ -289,7 +177,7 @@ impl Instance {
 
     /// Mark the instance as irrecoverably broken (a caught panic).
     pub fn set_fatal(&mut self, call: &str, what: &str) {
-        self.s.state = State::Fatal;
+        self.state = State::Fatal;
         self.log(
             fmi2Fatal,
             &format!("{call}: internal failure: {what}; the instance is unusable"),
@@ -337,30 +225,35 @@ impl Instance {
                 &format!("invalid times: startTime {start}, stopTime {stop:?}"),
             );
         }
-        self.s.start_time = start;
-        self.s.time = start;
-        self.s.stop_time = stop;
+        self.start_time = start;
+        self.time = start;
+        self.stop_time = stop;
         fmi2OK
     }
 
     /// fmi2EnterInitializationMode.
     pub fn enter_initialization_mode(&mut self) -> fmi2Status {
-        if let Err(s) = self.check(Call::EnterInitializationMode, "fmi2EnterInitializationMode") {
+        let call = "fmi2EnterInitializationMode";
+        if let Err(s) = self.check(Call::EnterInitializationMode, call) {
             return s;
         }
-        self.s.state = State::InitializationMode;
+        if let Err(e) = self.model.enter_initialization() {
+            return self.model_error(call, e);
+        }
+        self.state = State::InitializationMode;
         fmi2OK
     }
 
-    /// fmi2ExitInitializationMode: builds the model for the parameters.
+    /// fmi2ExitInitializationMode: the model builds what its parameters define.
     pub fn exit_initialization_mode(&mut self) -> fmi2Status {
-        if let Err(s) = self.check(Call::ExitInitializationMode, "fmi2ExitInitializationMode") {
+        let call = "fmi2ExitInitializationMode";
+        if let Err(s) = self.check(Call::ExitInitializationMode, call) {
             return s;
         }
-        if let Err(e) = self.ensure_model() {
-            return self.fail("fmi2ExitInitializationMode", &e);
+        if let Err(e) = self.model.exit_initialization() {
+            return self.fail(call, e.message());
         }
-        self.s.state = State::StepComplete;
+        self.state = State::StepComplete;
         fmi2OK
     }
 
@@ -369,7 +262,7 @@ impl Instance {
         if let Err(s) = self.check(Call::Terminate, "fmi2Terminate") {
             return s;
         }
-        self.s.state = State::Terminated;
+        self.state = State::Terminated;
         fmi2OK
     }
 
@@ -378,222 +271,77 @@ impl Instance {
         if let Err(s) = self.check(Call::Reset, "fmi2Reset") {
             return s;
         }
-        self.s = self.initial_snapshot();
-        self.model_dirty = true;
+        self.model.reset();
+        self.state = State::Instantiated;
+        self.time = 0.0;
+        self.start_time = 0.0;
+        self.stop_time = None;
         self.logging_on = self.instantiation_logging;
         self.categories.iter_mut().for_each(|c| *c = true);
         fmi2OK
     }
 
-    fn value_index(&self, ty: VarType, vr: u32) -> Option<usize> {
-        self.vars.iter().position(|v| v.ty == ty && v.vr == vr)
-    }
-
-    fn value(&self, name: &str) -> f64 {
-        let k = self
-            .vars
-            .iter()
-            .position(|v| v.name == name)
-            .expect("variable of the table");
-        self.s.values[k]
-    }
-
-    fn settings(&self) -> LoopSettings {
-        match self.variant {
-            Variant::ClosedLoop => LoopSettings {
-                controller_enabled: self.value("controller_enabled") != 0.0,
-                scheduling: Scheduling::from_code(self.value("scheduling") as i32)
-                    .unwrap_or(Scheduling::Lpv),
-                delta_damping: self.value("delta_damping"),
-                delta_frequency: self.value("delta_frequency"),
-                delta_mode_shape: self.value("delta_mode_shape"),
-            },
-            Variant::Controller => LoopSettings {
-                scheduling: Scheduling::from_code(self.value("scheduling") as i32)
-                    .unwrap_or(Scheduling::Lpv),
-                ..LoopSettings::default()
-            },
-        }
-    }
-
-    fn ensure_model(&mut self) -> Result<(), String> {
-        if self.model.is_some() && !self.model_dirty {
-            return Ok(());
-        }
-        let settings = self.settings();
-        let sys = match self.variant {
-            Variant::ClosedLoop => closed_loop(
-                self.plant
-                    .as_ref()
-                    .expect("closed-loop instance has a plant"),
-                &self.controller,
-                &settings,
-            ),
-            Variant::Controller => self.controller.system(settings.scheduling),
-        }
-        .map_err(|e| format!("building the model: {e}"))?;
-        let prop = ZohPropagator::new(
-            &sys,
-            interface::T_RANGE.0,
-            interface::T_RANGE.1,
-            ZohTolerance::default(),
-        )
-        .map_err(|e| format!("building the propagator: {e}"))?;
-        self.model = Some(Model { sys, prop });
-        self.model_dirty = false;
-        Ok(())
-    }
-
-    /// Load the inputs w and the state x into the scratch buffers; returns the temperature.
-    fn load_inputs(&mut self) -> f64 {
-        for (k, idx) in self.input_idx[1..].iter().enumerate() {
-            self.w[k] = self.s.values[*idx];
-        }
-        self.x.as_mut_slice().copy_from_slice(&self.s.x);
-        self.s.values[self.input_idx[0]]
-    }
-
-    /// Recompute the outputs from the current state and inputs.
-    fn compute_outputs(&mut self) -> Result<(), String> {
-        self.ensure_model()?;
-        let t = self.load_inputs();
-        let m = self.model.as_ref().expect("model built");
-        m.sys.output_into(t, &self.x, &self.w, &mut self.y);
-        Ok(())
-    }
-
-    fn output_value(&self, var: &VarDef) -> f64 {
-        match self.variant {
-            Variant::Controller => self.y[0],
-            Variant::ClosedLoop => {
-                let row = match var.name {
-                    "alpha" => out::ALPHA,
-                    "alpha_desired" => out::ALPHA_DESIRED,
-                    "alpha_measured" => out::ALPHA_MEASURED,
-                    "elevon" => out::ELEVON,
-                    "controller_cmd" => out::CONTROLLER_CMD,
-                    "pitch_rate" => out::PITCH_RATE,
-                    "pitch_angle" => out::PITCH_ANGLE,
-                    "velocity" => out::VELOCITY,
-                    "altitude" => out::ALTITUDE,
-                    "mode_frequency" | "mode_damping" => {
-                        let p = self.plant.as_ref().expect("closed-loop plant");
-                        let (f, z) = p.mode_frequency_damping(
-                            self.value("temperature"),
-                            self.value("delta_damping"),
-                            self.value("delta_frequency"),
-                        );
-                        return if var.name == "mode_frequency" { f } else { z };
-                    }
-                    other => unreachable!("output {other} has no row"),
-                };
-                self.y[row]
-            }
-        }
-    }
-
-    /// fmi2GetReal / fmi2GetInteger / fmi2GetBoolean (values as f64).
-    pub fn get(&mut self, call: &str, ty: VarType, vrs: &[u32], out: &mut [f64]) -> fmi2Status {
+    /// fmi2Get*: check the state, then [`Instance::read`].
+    pub fn get(
+        &mut self,
+        call: &str,
+        get: impl FnOnce(&mut dyn FmuModel) -> Result<(), ModelError>,
+    ) -> fmi2Status {
         if let Err(s) = self.check(Call::Get, call) {
             return s;
         }
-        let mut idx = Vec::with_capacity(vrs.len());
-        for vr in vrs {
-            match self.value_index(ty, *vr) {
-                Some(k) => idx.push(k),
-                None => {
-                    return self.refuse(
-                        fmi2Error,
-                        call,
-                        &format!("unknown {ty:?} value reference {vr}"),
-                    )
-                }
-            }
-        }
-        if idx
-            .iter()
-            .any(|k| self.vars[*k].causality == Causality::Output)
-        {
-            if let Err(e) = self.compute_outputs() {
-                return self.fail(call, &e);
-            }
-        }
-        for (o, k) in out.iter_mut().zip(&idx) {
-            let var = self.vars[*k];
-            *o = if var.causality == Causality::Output {
-                self.output_value(&var)
-            } else {
-                self.s.values[*k]
-            };
-        }
-        fmi2OK
+        self.read(call, get)
     }
 
-    /// fmi2SetReal / fmi2SetInteger / fmi2SetBoolean (values as f64; Booleans as 0/1).
-    pub fn set(&mut self, call: &str, ty: VarType, vrs: &[u32], values: &[f64]) -> fmi2Status {
+    /// Read from the model (the state was checked by the caller): a refusal changes
+    /// nothing, a failure of the computation of the outputs enters the Error state.
+    pub fn read(
+        &mut self,
+        call: &str,
+        get: impl FnOnce(&mut dyn FmuModel) -> Result<(), ModelError>,
+    ) -> fmi2Status {
+        match get(self.model.as_mut()) {
+            Ok(()) => fmi2OK,
+            Err(e) => self.model_error(call, e),
+        }
+    }
+
+    /// fmi2Set*: check the state, then [`Instance::write`].
+    pub fn set(
+        &mut self,
+        call: &str,
+        set: impl FnOnce(&mut dyn FmuModel, Phase) -> Result<SetReport, ModelError>,
+    ) -> fmi2Status {
         if let Err(s) = self.check(Call::Set, call) {
             return s;
         }
-        // validate the whole call first: an error changes nothing
-        let mut idx = Vec::with_capacity(vrs.len());
-        for vr in vrs {
-            let k = match self.value_index(ty, *vr) {
-                Some(k) => k,
-                None => {
-                    return self.refuse(
-                        fmi2Error,
-                        call,
-                        &format!("unknown {ty:?} value reference {vr}"),
-                    )
+        self.write(call, set)
+    }
+
+    /// Write into the model (the state was checked by the caller), telling it the
+    /// [`Phase`]; discarded values are logged and make the status fmi2Discard.
+    pub fn write(
+        &mut self,
+        call: &str,
+        set: impl FnOnce(&mut dyn FmuModel, Phase) -> Result<SetReport, ModelError>,
+    ) -> fmi2Status {
+        let phase = match self.state {
+            State::Instantiated | State::InitializationMode => Phase::Configuration,
+            _ => Phase::Simulation,
+        };
+        match set(self.model.as_mut(), phase) {
+            Ok(report) => {
+                for m in &report.discarded {
+                    self.log(fmi2Discard, &format!("{call}: {m}"));
                 }
-            };
-            let var = &self.vars[k];
-            match var.causality {
-                Causality::Output => {
-                    return self.refuse(
-                        fmi2Error,
-                        call,
-                        &format!("'{}' is an output and cannot be set", var.name),
-                    )
-                }
-                c => {
-                    if !settable(c == Causality::Input, self.s.state) {
-                        return self.refuse(
-                            fmi2Error,
-                            call,
-                            &format!("'{}' is a fixed parameter and can only be set before fmi2ExitInitializationMode", var.name),
-                        );
-                    }
+                if report.discarded.is_empty() {
+                    fmi2OK
+                } else {
+                    fmi2Discard
                 }
             }
-            idx.push(k);
+            Err(e) => self.model_error(call, e),
         }
-        let mut status = fmi2OK;
-        for (k, v) in idx.iter().zip(values) {
-            let var = self.vars[*k];
-            let bad = !v.is_finite()
-                || var.min.is_some_and(|m| *v < m)
-                || var.max.is_some_and(|m| *v > m);
-            if bad {
-                status = fmi2Discard;
-                self.log(
-                    fmi2Discard,
-                    &format!(
-                        "{call}: value {v} for '{}' refused (outside [{}, {}] or non-finite); keeping {}",
-                        var.name,
-                        var.min.map_or("-inf".into(), |m| m.to_string()),
-                        var.max.map_or("+inf".into(), |m| m.to_string()),
-                        self.s.values[*k]
-                    ),
-                );
-            } else {
-                if var.causality == Causality::Parameter && self.s.values[*k] != *v {
-                    self.model_dirty = true;
-                }
-                self.s.values[*k] = *v;
-            }
-        }
-        status
     }
 
     /// fmi2DoStep.
@@ -602,12 +350,15 @@ impl Instance {
         if let Err(s) = self.check(Call::DoStep, call) {
             return s;
         }
-        let tol = TIME_TOLERANCE * self.s.time.abs().max(1.0);
-        if !t.is_finite() || (t - self.s.time).abs() > tol {
+        let tol = TIME_TOLERANCE * self.time.abs().max(1.0);
+        if !t.is_finite() || (t - self.time).abs() > tol {
             return self.refuse(
                 fmi2Error,
                 call,
-                &format!("currentCommunicationPoint {t} differs from the FMU time {} by more than {tol:e}", self.s.time),
+                &format!(
+                    "currentCommunicationPoint {t} differs from the FMU time {} by more than {tol:e}",
+                    self.time
+                ),
             );
         }
         if !(h.is_finite() && h > 0.0) {
@@ -617,7 +368,7 @@ impl Instance {
                 &format!("communicationStepSize must be > 0, got {h}"),
             );
         }
-        if let Some(stop) = self.s.stop_time {
+        if let Some(stop) = self.stop_time {
             if t + h > stop + TIME_TOLERANCE * stop.abs().max(1.0) {
                 return self.refuse(
                     fmi2Error,
@@ -626,36 +377,34 @@ impl Instance {
                 );
             }
         }
-        if let Err(e) = self.ensure_model() {
-            return self.fail(call, &e);
+        if let Err(e) = self.model.do_step(t, h) {
+            return self.fail(call, e.message());
         }
-        let temp = self.load_inputs();
-        let m = self.model.as_mut().expect("model built");
-        if let Err(e) = m.prop.step(&mut self.x, temp, &self.w, h) {
-            return self.fail(call, &format!("step failed (not applied): {e}"));
-        }
-        if self.x.iter().any(|v| !v.is_finite()) {
-            return self.fail(call, "the state became non-finite; step not applied");
-        }
-        self.s.x.copy_from_slice(self.x.as_slice());
-        self.s.time = t + h;
+        self.time = t + h;
         fmi2OK
     }
 
-    /// fmi2GetRealStatus(fmi2LastSuccessfulTime) and friends: `kind` as in the standard.
+    /// The FMU's time (fmi2LastSuccessfulTime).
     pub fn time(&self) -> f64 {
-        self.s.time
+        self.time
     }
 
     /// A copy of the current state.
     pub fn snapshot(&self) -> Snapshot {
-        self.s.clone()
+        Snapshot {
+            guid: self.guid.clone(),
+            state: self.state,
+            time: self.time,
+            start_time: self.start_time,
+            stop_time: self.stop_time,
+            model: self.model.state_to_bytes(),
+        }
     }
 
-    /// Whether `snap` can be restored into this instance: same GUID, dimensions, inputs and
-    /// parameters in range (Integers integral, Booleans 0 or 1), a finite stop time, not
-    /// saved in Fatal. fmi2DeSerializeFMUstate checks this too, so that a forged blob with
-    /// a valid checksum is refused when it is read, not later.
+    /// Whether `snap` can be restored into this instance: same GUID, a finite stop time, not
+    /// saved in Fatal, and model bytes the model accepts (dimensions, ranges).
+    /// fmi2DeSerializeFMUstate checks this too, so that a forged blob with a valid checksum
+    /// is refused when it is read, not later.
     pub fn validate(&self, snap: &Snapshot) -> Result<(), String> {
         if snap.guid != self.guid {
             return Err(format!(
@@ -663,28 +412,9 @@ impl Instance {
                 snap.guid, self.guid
             ));
         }
-        if snap.x.len() != self.nx || snap.values.len() != self.vars.len() {
-            return Err(format!(
-                "state dimensions {} / {} do not match {} / {}",
-                snap.x.len(),
-                snap.values.len(),
-                self.nx,
-                self.vars.len()
-            ));
-        }
-        for (v, x) in self.vars.iter().zip(&snap.values) {
-            if v.causality != Causality::Output
-                && (v.min.is_some_and(|m| *x < m) || v.max.is_some_and(|m| *x > m))
-            {
-                return Err(format!("value {x} of '{}' is out of range", v.name));
-            }
-            let integral = x.fract() == 0.0;
-            if (v.ty == VarType::Integer && !integral)
-                || (v.ty == VarType::Boolean && *x != 0.0 && *x != 1.0)
-            {
-                return Err(format!("value {x} of '{}' is not a {:?}", v.name, v.ty));
-            }
-        }
+        self.model
+            .validate_state(&snap.model)
+            .map_err(|e| e.message().to_string())?;
         if snap.stop_time.is_some_and(|t| !t.is_finite()) {
             return Err("non-finite stop time".into());
         }
@@ -694,16 +424,16 @@ impl Instance {
         Ok(())
     }
 
-    /// Restore a saved state (validated against this instance).
+    /// Restore a saved state (validated against this instance; on error nothing changes).
     pub fn restore(&mut self, snap: &Snapshot) -> Result<(), String> {
         self.validate(snap)?;
-        let params_changed = self
-            .vars
-            .iter()
-            .zip(self.s.values.iter().zip(&snap.values))
-            .any(|(v, (a, b))| v.causality == Causality::Parameter && a.to_bits() != b.to_bits());
-        self.s = snap.clone();
-        self.model_dirty |= params_changed;
+        self.model
+            .restore_state(&snap.model)
+            .map_err(|e| e.message().to_string())?;
+        self.state = snap.state;
+        self.time = snap.time;
+        self.start_time = snap.start_time;
+        self.stop_time = snap.stop_time;
         Ok(())
     }
 }
@@ -713,13 +443,13 @@ mod tests {
     use super::*;
     use hyperlpv::sim::fixture::fixture_controller;
 
-    fn fixture(tag: &str) -> (Instance, std::path::PathBuf) {
+    fn fixture(tag: &str, model: usize) -> (Instance, std::path::PathBuf) {
         let dir =
             std::env::temp_dir().join(format!("hyperlpv-fmi-unit-{tag}-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let bytes = fixture_controller().to_json().into_bytes();
         std::fs::write(dir.join(CONTROLLER_FILE), &bytes).unwrap();
-        let g = guid(Variant::ClosedLoop, &bytes);
+        let g = guid(MODELS[model], &bytes);
         let inst = Instance::new(&g, &dir, Logger::none("t"), false)
             .map_err(|(_, e)| e)
             .unwrap();
@@ -728,7 +458,7 @@ mod tests {
 
     #[test]
     fn a_failed_step_enters_error_a_refused_one_does_not() {
-        let (mut i, dir) = fixture("fail");
+        let (mut i, dir) = fixture("fail", 0);
         assert_eq!(i.setup_experiment(0.0, None), fmi2OK);
         assert_eq!(i.enter_initialization_mode(), fmi2OK);
         assert_eq!(i.exit_initialization_mode(), fmi2OK);
@@ -746,34 +476,26 @@ mod tests {
 
     #[test]
     fn validate_refuses_forged_content() {
-        let (i, dir) = fixture("validate");
-        let good = i.snapshot();
-        assert_eq!(i.validate(&good), Ok(()));
-        let why = |f: &dyn Fn(&mut Snapshot)| {
-            let mut s = good.clone();
-            f(&mut s);
-            i.validate(&s).unwrap_err()
-        };
-        assert!(why(&|s| s.state = State::Fatal).contains("Fatal"));
-        assert!(why(&|s| {
-            s.x.pop();
-        })
-        .contains("dimensions"));
-        assert!(why(&|s| s.values[0] = 6000.0).contains("out of range"));
-        assert!(why(&|s| s.stop_time = Some(f64::NAN)).contains("stop time"));
-        assert!(why(&|s| s.guid.push('x')).contains("GUID"));
-        let k = i
-            .vars
-            .iter()
-            .position(|v| v.ty == VarType::Integer)
-            .unwrap();
-        assert!(why(&|s| s.values[k] = 0.5).contains("Integer"));
-        let k = i
-            .vars
-            .iter()
-            .position(|v| v.ty == VarType::Boolean)
-            .unwrap();
-        assert!(why(&|s| s.values[k] = 2.0).contains("Boolean"));
-        std::fs::remove_dir_all(dir).unwrap();
+        for model in 0..MODELS.len() {
+            let (i, dir) = fixture(&format!("validate{model}"), model);
+            let good = i.snapshot();
+            assert_eq!(i.validate(&good), Ok(()));
+            let why = |f: &dyn Fn(&mut Snapshot)| {
+                let mut s = good.clone();
+                f(&mut s);
+                i.validate(&s).unwrap_err()
+            };
+            assert!(why(&|s| s.state = State::Fatal).contains("Fatal"));
+            assert!(why(&|s| {
+                s.model.truncate(s.model.len() - 8);
+            })
+            .contains("truncated"));
+            assert!(why(&|s| s.stop_time = Some(f64::NAN)).contains("stop time"));
+            assert!(why(&|s| s.guid.push('x')).contains("GUID"));
+            // the first variable of both tables has the range [0, 5000]; its value is at offset 4
+            assert!(why(&|s| s.model[4..12].copy_from_slice(&6000.0f64.to_le_bytes()))
+                .contains("out of range"));
+            std::fs::remove_dir_all(dir).unwrap();
+        }
     }
 }

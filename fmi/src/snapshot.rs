@@ -1,9 +1,11 @@
-//! Saved FMU states and their byte serialization.
+//! Saved FMU states and their byte serialization: the framework's part (GUID, state machine,
+//! times) and the model's bytes ([`hyperlpv::fmu::FmuModel::state_to_bytes`]).
 //!
 //! Layout (little endian): magic `HLPVSTAT` (8), format version u32, total length u64,
 //! GUID length u32 + GUID bytes, state code u8, time f64, start time f64, stop time flag u8 +
-//! f64, value count u32 + values f64, state count u32 + states f64, SHA-256 of everything
-//! before it (32). Deserialization checks all of it (and the GUID against the instance).
+//! f64, the model's bytes (to the checksum), SHA-256 of everything before it (32).
+//! Deserialization checks all of the framework's part here; the instance then checks the
+//! GUID and lets the model check its bytes.
 
 use sha2::{Digest, Sha256};
 
@@ -22,16 +24,14 @@ pub struct Snapshot {
     pub time: f64,
     pub start_time: f64,
     pub stop_time: Option<f64>,
-    /// Values of the settable variables (inputs and parameters), in table order.
-    pub values: Vec<f64>,
-    /// The continuous state.
-    pub x: Vec<f64>,
+    /// The model's part, as the model wrote it.
+    pub model: Vec<u8>,
 }
 
 impl Snapshot {
     /// Serialize.
     pub fn to_bytes(&self) -> Vec<u8> {
-        let mut b = Vec::new();
+        let mut b = Vec::with_capacity(64 + self.guid.len() + self.model.len());
         b.extend_from_slice(MAGIC);
         b.extend_from_slice(&VERSION.to_le_bytes());
         b.extend_from_slice(&0u64.to_le_bytes()); // length, patched below
@@ -42,12 +42,7 @@ impl Snapshot {
         b.extend_from_slice(&self.start_time.to_le_bytes());
         b.push(u8::from(self.stop_time.is_some()));
         b.extend_from_slice(&self.stop_time.unwrap_or(0.0).to_le_bytes());
-        for v in [&self.values, &self.x] {
-            b.extend_from_slice(&(v.len() as u32).to_le_bytes());
-            for x in v.iter() {
-                b.extend_from_slice(&x.to_le_bytes());
-            }
-        }
+        b.extend_from_slice(&self.model);
         let total = (b.len() + 32) as u64;
         b[12..20].copy_from_slice(&total.to_le_bytes());
         let digest = Sha256::digest(&b);
@@ -55,7 +50,7 @@ impl Snapshot {
         b
     }
 
-    /// Parse and validate (magic, version, length, checksum, layout).
+    /// Parse and validate the framework's part (magic, version, length, checksum, layout).
     pub fn from_bytes(bytes: &[u8]) -> Result<Snapshot, String> {
         if bytes.len() < 20 + 32 || &bytes[..8] != MAGIC {
             return Err("not a serialized state of this FMU (bad magic or too short)".into());
@@ -78,6 +73,7 @@ impl Snapshot {
         if Sha256::digest(body).as_slice() != &bytes[bytes.len() - 32..] {
             return Err("checksum mismatch (corrupted serialized state)".into());
         }
+        let r = &mut Reader { b: body, at: r.at };
         let glen = r.u32()? as usize;
         let guid = String::from_utf8(r.take(glen)?.to_vec())
             .map_err(|_| "GUID is not UTF-8".to_string())?;
@@ -86,26 +82,7 @@ impl Snapshot {
         let start_time = r.f64()?;
         let has_stop = r.u8()?;
         let stop = r.f64()?;
-        let mut vecs = Vec::new();
-        for _ in 0..2 {
-            let n = r.u32()? as usize;
-            if n > 1 << 20 {
-                return Err("implausible vector length".into());
-            }
-            let mut v = Vec::with_capacity(n);
-            for _ in 0..n {
-                v.push(r.f64()?);
-            }
-            vecs.push(v);
-        }
-        if r.at != body.len() {
-            return Err("trailing bytes before the checksum".into());
-        }
-        let x = vecs.pop().expect("two vectors");
-        let values = vecs.pop().expect("two vectors");
-        if !(time.is_finite() && start_time.is_finite())
-            || x.iter().chain(&values).any(|v| !v.is_finite())
-        {
+        if !(time.is_finite() && start_time.is_finite()) {
             return Err("non-finite value in serialized state".into());
         }
         Ok(Snapshot {
@@ -114,8 +91,7 @@ impl Snapshot {
             time,
             start_time,
             stop_time: (has_stop != 0).then_some(stop),
-            values,
-            x,
+            model: body[r.at..].to_vec(),
         })
     }
 }
@@ -129,7 +105,7 @@ impl<'a> Reader<'a> {
     fn take(&mut self, n: usize) -> Result<&'a [u8], String> {
         let s = self
             .b
-            .get(self.at..self.at + n)
+            .get(self.at..self.at.saturating_add(n))
             .ok_or_else(|| "serialized state truncated".to_string())?;
         self.at += n;
         Ok(s)
@@ -166,8 +142,7 @@ mod tests {
             time: 1.25,
             start_time: 0.0,
             stop_time: Some(10.0),
-            values: vec![1.0, -0.5],
-            x: vec![0.1, 0.2, 0.3],
+            model: vec![1, 2, 3, 4, 5],
         };
         let b = s.to_bytes();
         assert_eq!(Snapshot::from_bytes(&b).unwrap(), s);

@@ -6,7 +6,8 @@ use std::ffi::{c_char, CString};
 use std::ptr::{null, null_mut};
 
 use hyperlpv::sim::fixture::fixture_controller;
-use hyperlpv::sim::interface::{guid, vr, Variant};
+use hyperlpv::fmu::guid::guid;
+use hyperlpv::fmu::models::closed_loop::{self, variables::vr};
 use hyperlpv_fmi::fmi2Status::*;
 use hyperlpv_fmi::*;
 
@@ -28,7 +29,7 @@ fn setup(tag: &str) -> Fmu {
     let uri = format!("file://{}", res.display()).replace(' ', "%20");
     Fmu {
         dir,
-        guid: CString::new(guid(Variant::ClosedLoop, &bytes)).unwrap(),
+        guid: CString::new(guid(&closed_loop::INFO, &bytes)).unwrap(),
         uri: CString::new(uri).unwrap(),
     }
 }

@@ -25,7 +25,6 @@ use std::ffi::{c_char, CString};
 use std::ptr::{null, null_mut};
 
 use common::*;
-use hyperlpv::sim::interface::Variant;
 use hyperlpv_fmi::fmi2Status::*;
 use hyperlpv_fmi::*;
 use rand::seq::IndexedRandom;

@@ -32,7 +32,6 @@ use std::ffi::{c_char, CStr, CString};
 use std::ptr::{null, null_mut};
 
 use common::*;
-use hyperlpv::sim::interface::Variant;
 use hyperlpv_fmi::fmi2Status::*;
 use hyperlpv_fmi::*;
 

@@ -12,7 +12,6 @@ use std::ffi::c_char;
 use std::ptr::null_mut;
 
 use common::*;
-use hyperlpv::sim::interface::Variant;
 use hyperlpv_fmi::fmi2Status::*;
 use hyperlpv_fmi::*;
 use rand::{Rng, SeedableRng};

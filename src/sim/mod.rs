@@ -8,14 +8,11 @@
 //!   desired mode, uncertainty levels);
 //! - [`closed_loop`]: assembly of plant + desired model + scheduled controller K(T) into one
 //!   affine system, and of the controller alone;
-//! - [`interface`]: the FMU variable tables (the single source of truth for names, value
-//!   references, units, ...), the GUID and the generated `modelDescription.xml`;
 //! - [`fixture`]: a clearly labelled TEST FIXTURE controller (not synthesized) for tests.
 
 pub mod affine;
 pub mod closed_loop;
 pub mod fixture;
-pub mod interface;
 pub mod plant;
 pub mod zoh;
 

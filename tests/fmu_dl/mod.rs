@@ -13,10 +13,11 @@ use std::ffi::{c_char, c_int, c_void, CStr, CString};
 use std::path::{Path, PathBuf};
 use std::ptr::null;
 
-use hyperlpv::cli::fmu::{build_library, workspace_root};
 use hyperlpv::controller::ControllerFile;
+use hyperlpv::fmu::guid::guid;
+use hyperlpv::fmu::models::closed_loop::{self, variables::vr};
+use hyperlpv::fmu::package::{build_library, workspace_root};
 use hyperlpv::sim::fixture::fixture_controller;
-use hyperlpv::sim::interface::{guid, vr, Variant};
 
 pub const FMI2_OK: c_int = 0;
 pub const FMI2_CO_SIMULATION: c_int = 1;
@@ -64,7 +65,7 @@ pub struct Unzipped {
 /// rebuild of the library cannot replace the file this process has mapped).
 pub fn unzipped(tag: &str) -> Unzipped {
     let root = workspace_root();
-    let (library, _header) = build_library(&root).expect("build the FMU library");
+    let library = build_library(&root).expect("build the FMU library").path;
     let (bytes, fixture) = match std::env::var("HYPERLPV_CONTROLLER") {
         Ok(p) if !p.is_empty() => (std::fs::read(&p).expect("read $HYPERLPV_CONTROLLER"), false),
         _ => {
@@ -86,7 +87,7 @@ pub fn unzipped(tag: &str) -> Unzipped {
     Unzipped {
         so,
         resource_uri: CString::new(format!("file://{}", res.display())).unwrap(),
-        guid: CString::new(guid(Variant::ClosedLoop, &bytes)).unwrap(),
+        guid: CString::new(guid(&closed_loop::INFO, &bytes)).unwrap(),
         controller,
         fixture,
     }

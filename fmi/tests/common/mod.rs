@@ -11,9 +11,30 @@ use std::ptr::{null, null_mut};
 use std::sync::Mutex;
 
 use hyperlpv::sim::fixture::fixture_controller;
-use hyperlpv::sim::interface::{guid, Variant};
+use hyperlpv::fmu::guid::guid;
+use hyperlpv::fmu::models::{closed_loop, controller};
+use hyperlpv::fmu::ModelInfo;
 use hyperlpv_fmi::fmi2Status::*;
 use hyperlpv_fmi::*;
+
+/// The two FMUs of the library, as the tests name them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Variant {
+    /// `HypersonicLPV`: the closed loop.
+    ClosedLoop,
+    /// `HypersonicLPVController`: the scheduled controller alone.
+    Controller,
+}
+
+impl Variant {
+    /// The library's model.
+    pub fn info(self) -> &'static ModelInfo {
+        match self {
+            Variant::ClosedLoop => &closed_loop::INFO,
+            Variant::Controller => &controller::INFO,
+        }
+    }
+}
 
 /// The fixture controller unpacked like an FMU (resources/controller.json), removed on drop.
 pub struct Fmu {
@@ -33,8 +54,8 @@ pub fn setup(tag: &str, extra: &str) -> Fmu {
     std::fs::write(res.join("controller.json"), &bytes).unwrap();
     Fmu {
         dir,
-        guid_cl: CString::new(guid(Variant::ClosedLoop, &bytes)).unwrap(),
-        guid_k: CString::new(guid(Variant::Controller, &bytes)).unwrap(),
+        guid_cl: CString::new(guid(Variant::ClosedLoop.info(), &bytes)).unwrap(),
+        guid_k: CString::new(guid(Variant::Controller.info(), &bytes)).unwrap(),
         uri: CString::new(format!("file://{}", res.display())).unwrap(),
     }
 }

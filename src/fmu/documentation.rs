@@ -1,0 +1,186 @@
+//! The FMU's `documentation/index.html` and the checked-in `modelDescription/interface.md`,
+//! both generated from the models' variable tables (text escaped with quick-xml's escaper).
+
+use quick_xml::escape::escape;
+
+use super::guid::{guid, sha256_hex};
+use super::model::ModelInfo;
+use super::models::MODELS;
+use super::variables::{Causality, VarType, INTERFACE_VERSION, UNITS};
+use crate::controller::ControllerFile;
+use crate::sim::fixture;
+
+/// documentation/index.html of `model`.
+pub fn documentation(
+    model: &ModelInfo,
+    controller: &ControllerFile,
+    controller_bytes: &[u8],
+) -> String {
+    use crate::model::rigid::{TRIM_ALPHA_DEG, TRIM_MACH, TRIM_VELOCITY_FT_S};
+    let id = model.model_identifier;
+    let mut h = String::new();
+    h.push_str(&format!(
+        "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>{id}</title>\n\
+         <style>body{{font-family:sans-serif;max-width:60em;margin:auto}}table{{border-collapse:collapse}}\
+         td,th{{border:1px solid #999;padding:2px 6px}}code,pre{{background:#f4f4f4}}</style></head><body>\n\
+         <h1>{id} (FMI 2.0 co-simulation)</h1>\n<p>{}</p>\n",
+        escape(model.description)
+    ));
+    if fixture::is_fixture(controller) {
+        h.push_str(
+            "<p style=\"color:#b00\"><b>TEST FIXTURE controller:</b> this FMU was packaged with the hand-built \
+             test fixture controller of <code>hyperlpv::sim::fixture</code>. It is NOT a synthesized \
+             H-infinity controller and carries no certificate.</p>\n",
+        );
+    } else {
+        let order = controller.vertices[0].controller.A.len();
+        h.push_str(&format!(
+            "<p>Controller: order {order}, scheduled on {:?} over {:?}; synthesis bound gamma_opt = {:.6}, \
+             certified LPV gamma = {:.6}.</p>\n",
+            controller.parameter_names, controller.parameter_bounds, controller.gamma, controller.gamma_certified
+        ));
+    }
+    h.push_str(&format!(
+        "<p>GUID <code>{}</code>; controller <code>resources/{}</code>, SHA-256 <code>{}</code>; \
+         interface version {}.</p>\n",
+        guid(model, controller_bytes),
+        super::CONTROLLER_FILE,
+        sha256_hex(controller_bytes),
+        INTERFACE_VERSION
+    ));
+    h.push_str(&format!(
+        "<h2>Scope</h2>\n<p>The model is <b>linear and unsaturated</b>: every variable is a perturbation about the \
+         trim point of the Mach {TRIM_MACH} linearization of the generic airbreathing hypersonic vehicle \
+         (Parker et al. 2007): V = {TRIM_VELOCITY_FT_S} ft/s, alpha = theta = {TRIM_ALPHA_DEG} deg. The rigid body \
+         includes a fixed stability augmentation (a model of the outer loop); the elastic mode is the seed's \
+         A_e(T) for T in [0, 5000] degF. No actuator limits, no saturation: use small perturbations. Altitude is a \
+         marginal state (an exact integrator) and drifts linearly after a step, as the linear model says.</p>\n"
+    ));
+    h.push_str("<h2>Variables</h2>\n<table><tr><th>name</th><th>value reference</th><th>type</th><th>causality</th>\
+                <th>variability</th><th>unit</th><th>start</th><th>min</th><th>max</th><th>direct feedthrough from</th><th>description</th></tr>\n");
+    let o = |v: Option<f64>| v.map_or(String::new(), |x| format!("{x}"));
+    for v in model.variables {
+        let ty = match v.ty {
+            VarType::Real => "Real",
+            VarType::Integer => "Integer",
+            VarType::Boolean => "Boolean",
+        };
+        let caus = match v.causality {
+            Causality::Input => "input",
+            Causality::Output => "output",
+            Causality::Parameter => "parameter",
+        };
+        let start = if v.ty == VarType::Boolean {
+            v.start.map_or(String::new(), |s| (s != 0.0).to_string())
+        } else {
+            o(v.start)
+        };
+        h.push_str(&format!(
+            "<tr><td><code>{}</code></td><td>{}</td><td>{ty}</td><td>{caus}</td><td>{:?}</td><td>{}</td><td>{start}</td>\
+             <td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
+            escape(v.name),
+            v.vr,
+            v.variability,
+            escape(v.unit.unwrap_or("-")),
+            o(v.min),
+            o(v.max),
+            escape(v.depends_on.join(", ")),
+            escape(v.description)
+        ));
+    }
+    h.push_str("</table>\n<h2>Units</h2>\n<table><tr><th>unit</th><th>SI base</th><th>factor</th><th>offset</th><th>display unit</th></tr>\n");
+    for u in UNITS {
+        let base: Vec<String> = u.base.iter().map(|(s, e)| format!("{s}^{e}")).collect();
+        h.push_str(&format!(
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
+            escape(u.name),
+            base.join(" "),
+            u.factor,
+            u.offset,
+            u.display
+                .map_or(String::new(), |(d, f)| format!("{} (x {f})", escape(d)))
+        ));
+    }
+    h.push_str(
+        "</table>\n<h2>Semantics</h2>\n<ul>\n\
+         <li>Inputs are held constant over a communication step (canInterpolateInputs = false); any positive step \
+         size is accepted (canHandleVariableCommunicationStepSize = true). The step is the exact zero-order-hold \
+         solution, evaluated from matrix exponentials tabulated in temperature and interpolated with a rigorous \
+         local error bound of 1e-12 (relative, in a balanced norm); see <code>hyperlpv::sim::zoh</code>.</li>\n\
+         <li>A call in a state where FMI 2.0 does not allow it, a NULL pointer or an unknown value reference: fmi2Error, \
+         logged with the call, the state and the reason; nothing changes.</li>\n\
+         <li>A value outside [min, max] or non-finite: fmi2Discard, logged with the variable and the value; the value \
+         is not applied and the run goes on with the previous one.</li>\n\
+         <li>fmi2DoStep accepts a currentCommunicationPoint within 1e-9 max(1, |t|) of the FMU time and adopts it.</li>\n\
+         <li>FMU states can be saved, restored and serialized (magic, version, length, checksum, GUID checked).</li>\n\
+         <li>Outputs are recomputed from the current state and inputs whenever they are read.</li>\n\
+         <li>The GUID is a hash of the variable table and of <code>resources/controller.json</code>, recomputed at \
+         fmi2Instantiate: a modified controller is refused.</li>\n</ul>\n",
+    );
+    h.push_str(model.documentation_html);
+    h.push_str("<h2>C header</h2>\n<p><code>documentation/HypersonicLPV_fmi2.h</code> declares the exported functions \
+                (generated by cbindgen from the Rust declarations, when the packager found it beside the library); \
+                the official FMI 2.0 headers work as well.</p>\n</body></html>\n");
+    h
+}
+
+/// The interface of every model as Markdown (checked in as `modelDescription/interface.md`;
+/// a unit test keeps the two equal, `HYPERLPV_BLESS=1` rewrites the file).
+pub fn interface_markdown() -> String {
+    let mut m = format!(
+        "# FMU interface (version {INTERFACE_VERSION})\n\n\
+         Generated from the variable tables `src/fmu/models/*/variables.rs` (the single source of truth; \
+         `modelDescription.xml` is generated from the same tables by `hyperlpv fmu`). Value references are \
+         stable; a change bumps the interface version.\n"
+    );
+    let o = |v: Option<f64>| v.map_or(String::new(), |x| format!("{x}"));
+    for model in MODELS {
+        m.push_str(&format!(
+            "\n## {}\n\n{}\n\n| name | vr | type | causality | variability | unit | start | min | max | feedthrough from |\n|---|---|---|---|---|---|---|---|---|---|\n",
+            model.model_identifier,
+            model.description
+        ));
+        for v in model.variables {
+            m.push_str(&format!(
+                "| {} | {} | {:?} | {:?} | {:?} | {} | {} | {} | {} | {} |\n",
+                v.name,
+                v.vr,
+                v.ty,
+                v.causality,
+                v.variability,
+                v.unit.unwrap_or("-"),
+                o(v.start),
+                o(v.min),
+                o(v.max),
+                v.depends_on.join(", ")
+            ));
+        }
+    }
+    m
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn checked_in_interface_doc_is_up_to_date() {
+        let path =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("modelDescription/interface.md");
+        let want = interface_markdown();
+        if std::env::var_os("HYPERLPV_BLESS").is_some() {
+            std::fs::write(&path, &want).unwrap();
+        }
+        let have = std::fs::read_to_string(&path).unwrap_or_default();
+        assert_eq!(
+            have, want,
+            "modelDescription/interface.md is stale: rerun with HYPERLPV_BLESS=1"
+        );
+    }
+
+    #[test]
+    fn degf_offset_is_zero_fahrenheit_in_kelvin() {
+        let u = UNITS.iter().find(|u| u.name == "degF").unwrap();
+        assert!((u.offset - 459.67 * 5.0 / 9.0).abs() < 1e-6);
+    }
+}

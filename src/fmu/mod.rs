@@ -1,0 +1,45 @@
+//! The FMUs of this library, apart from the C boundary (`fmi/`): the model trait
+//! ([`model`]), the models themselves and their registry ([`models`]), the generic variable
+//! vocabulary ([`variables`]), the GUID ([`guid`]), and, for the `hyperlpv` program only
+//! (feature `cli`), the typed modelDescription.xml ([`description`]), the documentation
+//! ([`documentation`]) and the packaging into `.fmu` archives ([`package`]).
+//!
+//! Nothing here depends on the SDP solver: the FMU's cdylib compiles this module with the
+//! library's default features off.
+
+#[cfg(feature = "cli")]
+pub mod description;
+#[cfg(feature = "cli")]
+pub mod documentation;
+pub mod guid;
+pub mod model;
+pub mod models;
+#[cfg(feature = "cli")]
+pub mod package;
+pub mod variables;
+
+pub use model::{FmuModel, ModelError, ModelInfo, Phase, Resources};
+
+/// Name of the controller file inside the FMU's `resources/` (its hash is in the GUID).
+pub const CONTROLLER_FILE: &str = "controller.json";
+
+/// Log categories of the FMUs: (name, description).
+pub const LOG_CATEGORIES: &[(&str, &str)] = &[
+    ("logStatusWarning", "Warnings"),
+    (
+        "logStatusDiscard",
+        "Refused input values (out of range or non-finite): fmi2Discard",
+    ),
+    (
+        "logStatusError",
+        "Errors: wrong state, NULL pointers, unknown value references, bad resources",
+    ),
+    (
+        "logStatusFatal",
+        "Fatal errors (internal failures caught at the boundary)",
+    ),
+    ("logCalls", "Every fmi2 call (debug)"),
+];
+
+/// DefaultExperiment (start, stop, step), SPEC 5.
+pub const DEFAULT_EXPERIMENT: (f64, f64, f64) = (0.0, 10.0, 1e-3);

@@ -1,0 +1,33 @@
+//! The variable table of `HypersonicLPVController` (the scheduled controller alone), in
+//! modelDescription order, and its value-reference constants.
+
+use crate::fmu::variables::{output, var, Causality::*, VarDef, VarType::*, Variability::*};
+
+pub use crate::fmu::models::T_RANGE;
+
+/// Value references of the controller-only FMU.
+pub mod vr {
+    pub const TEMPERATURE: u32 = 0;
+    pub const ALPHA_MEASURED: u32 = 1;
+    pub const ALPHA_DESIRED: u32 = 2;
+    pub const CONTROLLER_CMD: u32 = 10;
+    pub const SCHEDULING: u32 = 100;
+}
+
+/// The controller-only FMU's variables.
+#[rustfmt::skip]
+pub static VARIABLES: &[VarDef] = &[
+    var("temperature", vr::TEMPERATURE, Real, Input, Continuous, Some("Temperature"), Some("degF"),
+        Some(0.0), Some(T_RANGE.0), Some(T_RANGE.1),
+        "Structural temperature, the scheduling parameter", &[]),
+    var("alpha_measured", vr::ALPHA_MEASURED, Real, Input, Continuous, Some("Angle"), Some("rad"),
+        Some(0.0), None, None, "measured angle of attack (perturbation), y1", &[]),
+    var("alpha_desired", vr::ALPHA_DESIRED, Real, Input, Continuous, Some("Angle"), Some("rad"),
+        Some(0.0), None, None, "desired-model angle of attack, y2", &[]),
+    var("scheduling", vr::SCHEDULING, Integer, Parameter, Fixed, None, None,
+        Some(0.0), Some(0.0), Some(2.0),
+        "0 = LPV (scheduled on temperature), 1 = frozen at T = 0, 2 = frozen at T = 5000", &[]),
+    output("controller_cmd", vr::CONTROLLER_CMD, Some("Angle"), Some("rad"),
+        "u, the controller output (adds to the elevon command)",
+        &["temperature", "alpha_measured", "alpha_desired"]),
+];

@@ -1,0 +1,224 @@
+//! What the models share: loading the controller file, and a linear system affine in the
+//! temperature stepped by exact zero-order hold ([`AffineCore`]).
+
+use nalgebra::DVector;
+
+use crate::controller::ControllerFile;
+use crate::fmu::model::{ModelError, Resources};
+use crate::sim::{AffineLinear, ScheduledController, ZohPropagator, ZohTolerance};
+
+use super::T_RANGE;
+
+/// Parse the controller file and build the scheduled controller; refuse a controller not
+/// scheduled on [`T_RANGE`].
+pub fn load_controller(
+    res: &Resources<'_>,
+) -> Result<(ControllerFile, ScheduledController), ModelError> {
+    let path = res.controller_path.display();
+    let text = std::str::from_utf8(res.controller_bytes)
+        .map_err(|_| ModelError::Failed(format!("{path} is not UTF-8")))?;
+    let file = ControllerFile::from_json(text)
+        .map_err(|e| ModelError::Failed(format!("invalid controller file {path}: {e}")))?;
+    let controller = ScheduledController::from_file(&file)
+        .map_err(|e| ModelError::Failed(format!("unusable controller: {e}")))?;
+    if (controller.t_lo, controller.t_hi) != T_RANGE {
+        return Err(ModelError::Failed(format!(
+            "the controller is scheduled on [{}, {}] but the FMU's temperature input covers [{}, {}] degF",
+            controller.t_lo, controller.t_hi, T_RANGE.0, T_RANGE.1
+        )));
+    }
+    Ok((file, controller))
+}
+
+struct Built {
+    sys: AffineLinear,
+    prop: ZohPropagator,
+}
+
+/// A system `x' = A(T) x + B(T) w`, `y = C(T) x + D(T) w` with its propagator (rebuilt when
+/// marked dirty), the continuous state and scratch buffers.
+pub struct AffineCore {
+    built: Option<Built>,
+    dirty: bool,
+    /// The continuous state.
+    x: Vec<f64>,
+    scratch: DVector<f64>,
+    w: Vec<f64>,
+    y: Vec<f64>,
+}
+
+impl AffineCore {
+    /// `nx` states, `nw` inputs besides T, `ny` outputs.
+    pub fn new(nx: usize, nw: usize, ny: usize) -> Self {
+        AffineCore {
+            built: None,
+            dirty: true,
+            x: vec![0.0; nx],
+            scratch: DVector::zeros(nx),
+            w: vec![0.0; nw],
+            y: vec![0.0; ny],
+        }
+    }
+
+    /// The system must be rebuilt before its next use (a parameter changed).
+    pub fn mark_dirty(&mut self) {
+        self.dirty = true;
+    }
+
+    /// Build the system with `build` unless it is built and clean.
+    pub fn ensure(
+        &mut self,
+        build: impl FnOnce() -> crate::Result<AffineLinear>,
+    ) -> Result<(), ModelError> {
+        if self.built.is_some() && !self.dirty {
+            return Ok(());
+        }
+        let sys = build().map_err(|e| ModelError::Failed(format!("building the model: {e}")))?;
+        let prop = ZohPropagator::new(&sys, T_RANGE.0, T_RANGE.1, ZohTolerance::default())
+            .map_err(|e| ModelError::Failed(format!("building the propagator: {e}")))?;
+        self.built = Some(Built { sys, prop });
+        self.dirty = false;
+        Ok(())
+    }
+
+    fn load(&mut self, w: &[f64]) {
+        self.w.copy_from_slice(w);
+        self.scratch.as_mut_slice().copy_from_slice(&self.x);
+    }
+
+    /// The outputs at temperature `t` and inputs `w` (the system must be built).
+    pub fn outputs(&mut self, t: f64, w: &[f64]) -> &[f64] {
+        self.load(w);
+        let b = self.built.as_ref().expect("system built");
+        b.sys.output_into(t, &self.scratch, &self.w, &mut self.y);
+        &self.y
+    }
+
+    /// One step of length `h` at temperature `t` with inputs `w` (the system must be
+    /// built); nothing is applied on failure.
+    pub fn step(&mut self, t: f64, w: &[f64], h: f64) -> Result<(), ModelError> {
+        self.load(w);
+        let b = self.built.as_mut().expect("system built");
+        if let Err(e) = b.prop.step(&mut self.scratch, t, &self.w, h) {
+            return Err(ModelError::Failed(format!(
+                "step failed (not applied): {e}"
+            )));
+        }
+        if self.scratch.iter().any(|v| !v.is_finite()) {
+            return Err(ModelError::Failed(
+                "the state became non-finite; step not applied".into(),
+            ));
+        }
+        self.x.copy_from_slice(self.scratch.as_slice());
+        Ok(())
+    }
+
+    /// The continuous state.
+    pub fn state(&self) -> &[f64] {
+        &self.x
+    }
+
+    /// Its dimension.
+    pub fn nx(&self) -> usize {
+        self.x.len()
+    }
+
+    /// Replace the continuous state (dimension checked by the caller).
+    pub fn set_state(&mut self, x: &[f64]) {
+        self.x.copy_from_slice(x);
+    }
+
+    /// Zero state, rebuild before the next use.
+    pub fn reset(&mut self) {
+        self.x.iter_mut().for_each(|v| *v = 0.0);
+        self.dirty = true;
+    }
+}
+
+/// The typed get/set methods of [`crate::fmu::model::FmuModel`] for a model that has
+/// `fn read(&mut self, ty, vrs, out: &mut [f64])` and
+/// `fn write(&mut self, ty, vrs, values: &[f64], phase)` over its table of f64 values.
+macro_rules! typed_access_via_f64 {
+    () => {
+        fn set_real(
+            &mut self,
+            vrs: &[u32],
+            values: &[f64],
+            phase: $crate::fmu::model::Phase,
+        ) -> Result<$crate::fmu::model::SetReport, $crate::fmu::model::ModelError> {
+            self.write($crate::fmu::variables::VarType::Real, vrs, values, phase)
+        }
+        fn set_integer(
+            &mut self,
+            vrs: &[u32],
+            values: &[i32],
+            phase: $crate::fmu::model::Phase,
+        ) -> Result<$crate::fmu::model::SetReport, $crate::fmu::model::ModelError> {
+            let v = $crate::fmu::model::convert::integers(values);
+            self.write($crate::fmu::variables::VarType::Integer, vrs, &v, phase)
+        }
+        fn set_boolean(
+            &mut self,
+            vrs: &[u32],
+            values: &[bool],
+            phase: $crate::fmu::model::Phase,
+        ) -> Result<$crate::fmu::model::SetReport, $crate::fmu::model::ModelError> {
+            let v = $crate::fmu::model::convert::booleans(values);
+            self.write($crate::fmu::variables::VarType::Boolean, vrs, &v, phase)
+        }
+        fn get_real(
+            &mut self,
+            vrs: &[u32],
+            out: &mut [f64],
+        ) -> Result<(), $crate::fmu::model::ModelError> {
+            self.read($crate::fmu::variables::VarType::Real, vrs, out)
+        }
+        fn get_integer(
+            &mut self,
+            vrs: &[u32],
+            out: &mut [i32],
+        ) -> Result<(), $crate::fmu::model::ModelError> {
+            let mut tmp = vec![0.0; vrs.len()];
+            self.read($crate::fmu::variables::VarType::Integer, vrs, &mut tmp)?;
+            for (o, v) in out.iter_mut().zip(&tmp) {
+                *o = *v as i32;
+            }
+            Ok(())
+        }
+        fn get_boolean(
+            &mut self,
+            vrs: &[u32],
+            out: &mut [bool],
+        ) -> Result<(), $crate::fmu::model::ModelError> {
+            let mut tmp = vec![0.0; vrs.len()];
+            self.read($crate::fmu::variables::VarType::Boolean, vrs, &mut tmp)?;
+            for (o, v) in out.iter_mut().zip(&tmp) {
+                *o = *v != 0.0;
+            }
+            Ok(())
+        }
+    };
+}
+pub(crate) use typed_access_via_f64;
+
+/// Decode a model state of `values` + `x` (see [`crate::fmu::model::state_bytes`]) and check
+/// it against `store` and `nx`.
+pub fn decode_state(
+    bytes: &[u8],
+    store: &crate::fmu::variables::VariableStore,
+    nx: usize,
+) -> Result<(Vec<f64>, Vec<f64>), ModelError> {
+    let (values, x) =
+        crate::fmu::model::state_bytes::decode(bytes).map_err(ModelError::Refused)?;
+    if x.len() != nx || values.len() != store.vars().len() {
+        return Err(ModelError::Refused(format!(
+            "state dimensions {} / {} do not match {} / {}",
+            x.len(),
+            values.len(),
+            nx,
+            store.vars().len()
+        )));
+    }
+    store.validate(&values).map_err(ModelError::Refused)?;
+    Ok((values, x))
+}

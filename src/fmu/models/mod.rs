@@ -1,0 +1,73 @@
+//! The models this library serves, and the parts they share. [`MODELS`] is the one place
+//! that lists them: the boundary picks the model whose GUID matches at instantiation, the
+//! packager writes one FMU per entry. Adding a model is a folder here and a line in
+//! [`MODELS`]; the boundary and the packager do not change.
+
+pub mod closed_loop;
+pub mod controller;
+mod core;
+
+pub use self::core::{decode_state, load_controller, AffineCore};
+pub(crate) use self::core::typed_access_via_f64;
+
+use super::guid::guid;
+use super::model::ModelInfo;
+
+/// Every model of the library, in packaging order (the first is the primary FMU).
+pub static MODELS: &[&ModelInfo] = &[&closed_loop::INFO, &controller::INFO];
+
+/// The model whose GUID for `controller_bytes` is `fmu_guid`.
+pub fn by_guid(fmu_guid: &str, controller_bytes: &[u8]) -> Option<&'static ModelInfo> {
+    MODELS
+        .iter()
+        .copied()
+        .find(|m| guid(m, controller_bytes) == fmu_guid)
+}
+
+/// The model called `model_identifier`.
+pub fn by_identifier(model_identifier: &str) -> Option<&'static ModelInfo> {
+    MODELS
+        .iter()
+        .copied()
+        .find(|m| m.model_identifier == model_identifier)
+}
+
+/// Temperature range of the FMUs' temperature input (degF), the controller's scheduling box.
+pub const T_RANGE: (f64, f64) = (0.0, 5000.0);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fmu::variables::{Causality, UNITS};
+
+    #[test]
+    fn value_references_unique_per_type_and_names_unique() {
+        for m in MODELS {
+            let vars = m.variables;
+            for (i, a) in vars.iter().enumerate() {
+                for b in &vars[i + 1..] {
+                    assert_ne!(a.name, b.name);
+                    assert!(!(a.ty == b.ty && a.vr == b.vr), "{} {}", a.name, b.name);
+                }
+                assert!(a.unit.is_none_or(|u| UNITS.iter().any(|d| d.name == u)));
+                for d in a.depends_on {
+                    let dep = vars
+                        .iter()
+                        .find(|v| v.name == *d)
+                        .expect("dependency exists");
+                    assert_eq!(dep.causality, Causality::Input);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn identifiers_unique() {
+        for (i, a) in MODELS.iter().enumerate() {
+            for b in &MODELS[i + 1..] {
+                assert_ne!(a.model_identifier, b.model_identifier);
+            }
+            assert!(by_identifier(a.model_identifier).is_some());
+        }
+    }
+}

@@ -1,0 +1,397 @@
+//! Packaging the FMUs: find (or build) the shared library, write one `.fmu` zip per model of
+//! the registry ([`crate::fmu::models::MODELS`]):
+//!
+//! ```text
+//! modelDescription.xml                 generated from the model's variable table
+//! binaries/linux64/<id>.so             the cdylib (one library serves every model)
+//! resources/controller.json            the controller file (its hash is in the GUID)
+//! documentation/index.html             variables, units, trim point, scope, use
+//! documentation/HypersonicLPV_fmi2.h   the cbindgen C header, when found beside the library
+//! ```
+//!
+//! The library comes from one of two routes: an installed `libhyperlpv_fmi.so` (given with
+//! `--library`, or found beside the running program or in `../lib/`), or, for developers in
+//! the source tree, `cargo build --release -p hyperlpv-fmi` in its own target directory
+//! (`target/fmu-build`) so that it is linked without the SDP solver or OpenBLAS.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use super::description::{model_description, GenerationInfo};
+use super::documentation::documentation;
+use super::model::ModelInfo;
+use super::models::MODELS;
+use super::CONTROLLER_FILE;
+use crate::controller::ControllerFile;
+use crate::error::{Error, Result};
+
+/// File name of the FMU library as cargo builds it.
+pub const LIBRARY_FILE: &str = "libhyperlpv_fmi.so";
+/// File name of the cbindgen C header.
+pub const HEADER_FILE: &str = "HypersonicLPV_fmi2.h";
+
+/// The shared library to package, and its C header if one was found.
+#[derive(Debug, Clone)]
+pub struct Library {
+    pub path: PathBuf,
+    pub header: Option<PathBuf>,
+}
+
+/// The source tree this program was compiled from (it may not exist where it runs).
+pub fn workspace_root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// Whether the compile-time source tree is present (the cargo route is possible).
+pub fn source_tree_available() -> bool {
+    let root = workspace_root();
+    root.join("Cargo.toml").is_file() && root.join("fmi").join("Cargo.toml").is_file()
+}
+
+fn io_err(path: &Path, e: impl std::fmt::Display) -> Error {
+    Error::Io {
+        path: path.display().to_string(),
+        reason: e.to_string(),
+    }
+}
+
+/// Developer route: build the cdylib without the solver; returns the library and the
+/// header cbindgen generated.
+pub fn build_library(root: &Path) -> Result<Library> {
+    let target = root.join("target").join("fmu-build");
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".to_string());
+    eprintln!(
+        "hyperlpv fmu: building the FMU library (cargo build --release -p hyperlpv-fmi --target-dir {})",
+        target.display()
+    );
+    let status = Command::new(&cargo)
+        .current_dir(root)
+        .args(["build", "--release", "-p", "hyperlpv-fmi", "--target-dir"])
+        .arg(&target)
+        .env_remove("CARGO_TARGET_DIR")
+        .status()
+        .map_err(|e| io_err(Path::new(&cargo), e))?;
+    if !status.success() {
+        return Err(Error::invalid(
+            "fmu build",
+            format!("cargo build of hyperlpv-fmi failed: {status}"),
+        ));
+    }
+    let profile = target.join("release");
+    let lib = profile.join(LIBRARY_FILE);
+    if !lib.exists() {
+        return Err(io_err(&lib, "library not produced"));
+    }
+    let header = cargo_header(&profile);
+    if header.is_none() {
+        return Err(io_err(
+            &profile.join("build"),
+            format!("no cbindgen header {HEADER_FILE} found (build of hyperlpv-fmi)"),
+        ));
+    }
+    Ok(Library { path: lib, header })
+}
+
+/// The newest cbindgen header under `<profile>/build/hyperlpv-fmi-*/out/` (cargo's layout).
+pub fn cargo_header(profile_dir: &Path) -> Option<PathBuf> {
+    let mut best: Option<(std::time::SystemTime, PathBuf)> = None;
+    for e in std::fs::read_dir(profile_dir.join("build")).ok()?.flatten() {
+        if !e.file_name().to_string_lossy().starts_with("hyperlpv-fmi-") {
+            continue;
+        }
+        let h = e.path().join("out").join(HEADER_FILE);
+        if let Ok(m) = std::fs::metadata(&h).and_then(|m| m.modified()) {
+            if best.as_ref().is_none_or(|(t, _)| m > *t) {
+                best = Some((m, h));
+            }
+        }
+    }
+    best.map(|(_, p)| p)
+}
+
+/// The header for a library at `lib`: beside it, in `../include/`, or (a library in cargo's
+/// profile folder) where cbindgen put it.
+pub fn header_beside(lib: &Path) -> Option<PathBuf> {
+    let dir = lib.parent().unwrap_or(Path::new("."));
+    [
+        dir.join(HEADER_FILE),
+        dir.join("..").join("include").join(HEADER_FILE),
+    ]
+    .into_iter()
+    .find(|p| p.is_file())
+    .or_else(|| cargo_header(dir))
+}
+
+/// An explicitly given library (a plain `.so` anywhere), with its header if found.
+pub fn given_library(path: &Path) -> Result<Library> {
+    if !path.is_file() {
+        return Err(io_err(path, "--library: no such file"));
+    }
+    Ok(Library {
+        path: path.to_path_buf(),
+        header: header_beside(path),
+    })
+}
+
+/// An installed library beside the program `exe` or in `../lib/` of its folder.
+pub fn installed_library(exe: &Path) -> Option<Library> {
+    let dir = exe.parent()?;
+    [
+        dir.join(LIBRARY_FILE),
+        dir.join("..").join("lib").join(LIBRARY_FILE),
+    ]
+    .into_iter()
+    .find(|p| p.is_file())
+    .map(|path| Library {
+        header: header_beside(&path),
+        path,
+    })
+}
+
+/// The library to package: `explicit` if given; else an installed one beside the running
+/// program (unless the program runs from the source tree's own `target/`, whose workspace
+/// builds may have linked the solver into a library there); else the cargo route when the
+/// source tree exists; else an error naming both routes.
+pub fn locate_library(explicit: Option<&Path>) -> Result<Library> {
+    let exe = std::env::current_exe().ok();
+    let root = source_tree_available().then(workspace_root);
+    locate_library_from(explicit, exe.as_deref(), root.as_deref())
+}
+
+/// [`locate_library`] for a program at `exe` and a source tree at `root` (None: absent).
+pub fn locate_library_from(
+    explicit: Option<&Path>,
+    exe: Option<&Path>,
+    root: Option<&Path>,
+) -> Result<Library> {
+    if let Some(p) = explicit {
+        return given_library(p);
+    }
+    let in_tree = match (root, exe) {
+        (Some(r), Some(e)) => e.starts_with(r.join("target")),
+        _ => false,
+    };
+    if !in_tree {
+        if let Some(lib) = exe.and_then(installed_library) {
+            eprintln!(
+                "hyperlpv fmu: using the installed FMU library {}",
+                lib.path.display()
+            );
+            return Ok(lib);
+        }
+    }
+    if let Some(r) = root {
+        return build_library(r);
+    }
+    Err(Error::invalid(
+        "--library",
+        format!(
+            "no FMU library found: either pass --library PATH/{LIBRARY_FILE} (or install {LIBRARY_FILE} beside \
+             this program or in ../lib/), or run from the source tree ({}, not present here) where cargo builds it",
+            workspace_root().display()
+        ),
+    ))
+}
+
+/// Default output of the primary FMU: `./target/fmu/<first model>.fmu` under the current
+/// directory.
+pub fn default_out() -> PathBuf {
+    PathBuf::from("target")
+        .join("fmu")
+        .join(format!("{}.fmu", MODELS[0].model_identifier))
+}
+
+/// Where each model's FMU goes: the first model at `primary`, the others beside it as
+/// `<modelIdentifier>.fmu`.
+pub fn outputs(primary: &Path) -> Vec<(&'static ModelInfo, PathBuf)> {
+    MODELS
+        .iter()
+        .enumerate()
+        .map(|(k, m)| {
+            let p = if k == 0 {
+                primary.to_path_buf()
+            } else {
+                primary.with_file_name(format!("{}.fmu", m.model_identifier))
+            };
+            (*m, p)
+        })
+        .collect()
+}
+
+/// Write one FMU zip (atomically: a temporary file renamed).
+pub fn write_fmu(
+    model: &ModelInfo,
+    out: &Path,
+    controller: &ControllerFile,
+    controller_bytes: &[u8],
+    library: &Library,
+    info: &GenerationInfo,
+) -> Result<()> {
+    use zip::write::SimpleFileOptions;
+    let lib = std::fs::read(&library.path).map_err(|e| io_err(&library.path, e))?;
+    let hdr = match &library.header {
+        Some(h) => Some(std::fs::read(h).map_err(|e| io_err(h, e))?),
+        None => None,
+    };
+    if let Some(dir) = out.parent() {
+        if !dir.as_os_str().is_empty() {
+            std::fs::create_dir_all(dir).map_err(|e| io_err(dir, e))?;
+        }
+    }
+    let tmp = out.with_extension("fmu.partial");
+    let file = std::fs::File::create(&tmp).map_err(|e| io_err(&tmp, e))?;
+    let mut z = zip::ZipWriter::new(file);
+    let opts = SimpleFileOptions::default()
+        .compression_method(zip::CompressionMethod::Deflated)
+        .unix_permissions(0o644);
+    let id = model.model_identifier;
+    let mut entries: Vec<(String, Vec<u8>)> = vec![
+        (
+            "modelDescription.xml".into(),
+            model_description(model, controller_bytes, info).into_bytes(),
+        ),
+        (format!("binaries/linux64/{id}.so"), lib),
+        (
+            format!("resources/{CONTROLLER_FILE}"),
+            controller_bytes.to_vec(),
+        ),
+        (
+            "documentation/index.html".into(),
+            documentation(model, controller, controller_bytes).into_bytes(),
+        ),
+    ];
+    if let Some(h) = hdr {
+        entries.push((format!("documentation/{HEADER_FILE}"), h));
+    }
+    for (name, bytes) in entries {
+        let o = if name.ends_with(".so") {
+            opts.unix_permissions(0o755)
+        } else {
+            opts
+        };
+        z.start_file(name.as_str(), o)
+            .map_err(|e| io_err(&tmp, e))?;
+        z.write_all(&bytes).map_err(|e| io_err(&tmp, e))?;
+    }
+    z.finish().map_err(|e| io_err(&tmp, e))?;
+    std::fs::rename(&tmp, out).map_err(|e| io_err(out, e))?;
+    Ok(())
+}
+
+/// Check early what fmi2Instantiate would refuse: a controller that does not parse, cannot
+/// be scheduled, or has no plant for its design.
+pub fn check_controller(bytes: &[u8]) -> Result<ControllerFile> {
+    let text =
+        std::str::from_utf8(bytes).map_err(|_| Error::invalid("controller file", "not UTF-8"))?;
+    let controller = ControllerFile::from_json(text)?;
+    crate::sim::ScheduledController::from_file(&controller)?;
+    crate::sim::plant::from_model_and_design(&controller.design)?;
+    Ok(controller)
+}
+
+/// Package every model of the registry with `controller_bytes`; the first at `primary`, the
+/// others beside it. Returns the paths written.
+pub fn package_all(
+    primary: &Path,
+    controller_bytes: &[u8],
+    library: &Library,
+    info: &GenerationInfo,
+) -> Result<Vec<PathBuf>> {
+    let controller = check_controller(controller_bytes)?;
+    let mut written = Vec::new();
+    for (model, out) in outputs(primary) {
+        write_fmu(model, &out, &controller, controller_bytes, library, info)?;
+        written.push(out);
+    }
+    Ok(written)
+}
+
+/// The generation info of this build of the program, dated now.
+pub fn generation_info() -> GenerationInfo {
+    GenerationInfo {
+        tool: format!(
+            "hyperlpv {} ({})",
+            env!("CARGO_PKG_VERSION"),
+            option_env!("HYPERLPV_GIT_REV").unwrap_or("unknown")
+        ),
+        date_time: utc_now(),
+        version: env!("CARGO_PKG_VERSION").to_string(),
+    }
+}
+
+/// Now as ISO 8601 UTC, e.g. 2026-12-13T06:00:00Z.
+pub fn utc_now() -> String {
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_secs() as i64)
+        .unwrap_or(0);
+    let (days, rem) = (secs.div_euclid(86400), secs.rem_euclid(86400));
+    // civil-from-days (H. Hinnant's algorithm)
+    let z = days + 719468;
+    let era = z.div_euclid(146097);
+    let doe = z - era * 146097;
+    let yoe = (doe - doe / 1460 + doe / 36524 - doe / 146096) / 365;
+    let y = yoe + era * 400;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = if m <= 2 { y + 1 } else { y };
+    format!(
+        "{y:04}-{m:02}-{d:02}T{:02}:{:02}:{:02}Z",
+        rem / 3600,
+        (rem % 3600) / 60,
+        rem % 60
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn utc_format() {
+        let s = utc_now();
+        assert_eq!(s.len(), 20);
+        assert!(s.ends_with('Z') && s.as_bytes()[10] == b'T');
+    }
+
+    #[test]
+    fn outputs_one_per_model_beside_the_primary() {
+        let o = outputs(Path::new("x/HypersonicLPV.fmu"));
+        assert_eq!(o.len(), MODELS.len());
+        assert_eq!(o[0].1, PathBuf::from("x/HypersonicLPV.fmu"));
+        assert_eq!(o[1].1, PathBuf::from("x/HypersonicLPVController.fmu"));
+        assert_eq!(default_out(), PathBuf::from("target/fmu/HypersonicLPV.fmu"));
+    }
+
+    #[test]
+    fn lookup_beside_the_program_and_the_error_naming_both_routes() {
+        let dir = std::env::temp_dir().join(format!("hyperlpv-locate-{}", std::process::id()));
+        let bin = dir.join("bin");
+        std::fs::create_dir_all(&bin).unwrap();
+        let exe = bin.join("hyperlpv");
+        let e = locate_library_from(None, Some(&exe), None).unwrap_err().to_string();
+        assert!(e.contains("--library") && e.contains("source tree"), "{e}");
+        // ../lib/ of the program's folder
+        std::fs::create_dir_all(dir.join("lib")).unwrap();
+        std::fs::write(dir.join("lib").join(LIBRARY_FILE), b"so").unwrap();
+        let l = locate_library_from(None, Some(&exe), None).unwrap();
+        assert!(l.path.ends_with(Path::new("lib").join(LIBRARY_FILE)));
+        assert!(l.header.is_none());
+        // beside the program, with its header
+        std::fs::write(bin.join(LIBRARY_FILE), b"so").unwrap();
+        std::fs::write(bin.join(HEADER_FILE), b"h").unwrap();
+        let l = locate_library_from(None, Some(&exe), None).unwrap();
+        assert_eq!(l.path, bin.join(LIBRARY_FILE));
+        assert_eq!(l.header, Some(bin.join(HEADER_FILE)));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_given_library_that_does_not_exist_is_refused() {
+        let e = given_library(Path::new("/nonexistent/libx.so")).unwrap_err();
+        assert!(e.to_string().contains("--library"), "{e}");
+    }
+}

@@ -1,0 +1,409 @@
+//! The generic vocabulary of an FMU's variable table: [`VarDef`] (name, value reference, type,
+//! causality, variability, units, start/min/max, description, direct-feedthrough
+//! dependencies), the unit and type definitions both FMUs declare, and [`VariableStore`], the
+//! values of one instance's variables with the generic by-value-reference access and range
+//! checks the models share.
+//!
+//! Value references are an interface: they are stable across versions (a change bumps
+//! [`INTERFACE_VERSION`]). Reals use 0..99, Integers 100..199, Booleans 200..299.
+
+use super::model::{ModelError, Phase};
+
+/// Version of the variable interface (names, value references, types, units).
+pub const INTERFACE_VERSION: u32 = 1;
+
+/// FMI base type of a variable.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum VarType {
+    Real,
+    Integer,
+    Boolean,
+}
+
+/// FMI causality.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Causality {
+    Parameter,
+    Input,
+    Output,
+}
+
+/// FMI variability.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Variability {
+    Fixed,
+    Continuous,
+    Discrete,
+}
+
+/// One scalar variable.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VarDef {
+    pub name: &'static str,
+    pub vr: u32,
+    pub ty: VarType,
+    pub causality: Causality,
+    pub variability: Variability,
+    /// Declared type in TypeDefinitions (carries quantity, unit, display unit).
+    pub declared_type: Option<&'static str>,
+    /// Unit (must be one of [`UNITS`]).
+    pub unit: Option<&'static str>,
+    /// Start value (Boolean: 0/1); `None` for outputs (initial = calculated).
+    pub start: Option<f64>,
+    pub min: Option<f64>,
+    pub max: Option<f64>,
+    pub description: &'static str,
+    /// For outputs: the inputs they depend on directly (direct feedthrough).
+    pub depends_on: &'static [&'static str],
+}
+
+/// Constructor of a [`VarDef`] usable in `const` tables.
+#[allow(clippy::too_many_arguments)]
+pub const fn var(
+    name: &'static str,
+    vr: u32,
+    ty: VarType,
+    causality: Causality,
+    variability: Variability,
+    declared_type: Option<&'static str>,
+    unit: Option<&'static str>,
+    start: Option<f64>,
+    min: Option<f64>,
+    max: Option<f64>,
+    description: &'static str,
+    depends_on: &'static [&'static str],
+) -> VarDef {
+    VarDef {
+        name,
+        vr,
+        ty,
+        causality,
+        variability,
+        declared_type,
+        unit,
+        start,
+        min,
+        max,
+        description,
+        depends_on,
+    }
+}
+
+/// A continuous Real output (initial = calculated, no start value).
+pub const fn output(
+    name: &'static str,
+    vr: u32,
+    declared_type: Option<&'static str>,
+    unit: Option<&'static str>,
+    description: &'static str,
+    depends_on: &'static [&'static str],
+) -> VarDef {
+    var(
+        name,
+        vr,
+        VarType::Real,
+        Causality::Output,
+        Variability::Continuous,
+        declared_type,
+        unit,
+        None,
+        None,
+        None,
+        description,
+        depends_on,
+    )
+}
+
+/// Look up a variable by value reference and type.
+pub fn find(vars: &[VarDef], ty: VarType, vr: u32) -> Option<&VarDef> {
+    vars.iter().find(|v| v.ty == ty && v.vr == vr)
+}
+
+/// Display units: display = factor * value.
+pub const DEG_PER_RAD: f64 = 180.0 / std::f64::consts::PI;
+
+/// Unit definitions: (name, SI base exponents as (symbol, exponent), factor, offset,
+/// display unit (name, factor)). FMI: value_SI = factor * value + offset.
+pub struct UnitDef {
+    pub name: &'static str,
+    pub base: &'static [(&'static str, i32)],
+    pub factor: f64,
+    pub offset: f64,
+    pub display: Option<(&'static str, f64)>,
+}
+
+/// The units of both FMUs (SPEC 5): degF as K with factor 5/9 and offset 255.372222
+/// (0 degF = 459.67 * 5/9 K), ft as m with factor 0.3048 (exact by definition), rad with a
+/// deg display unit, Hz as s^-1.
+pub const UNITS: &[UnitDef] = &[
+    UnitDef {
+        name: "degF",
+        base: &[("K", 1)],
+        factor: 5.0 / 9.0,
+        offset: 255.372222,
+        display: None,
+    },
+    UnitDef {
+        name: "ft",
+        base: &[("m", 1)],
+        factor: 0.3048,
+        offset: 0.0,
+        display: None,
+    },
+    UnitDef {
+        name: "ft/s",
+        base: &[("m", 1), ("s", -1)],
+        factor: 0.3048,
+        offset: 0.0,
+        display: None,
+    },
+    UnitDef {
+        name: "rad",
+        base: &[("rad", 1)],
+        factor: 1.0,
+        offset: 0.0,
+        display: Some(("deg", DEG_PER_RAD)),
+    },
+    UnitDef {
+        name: "rad/s",
+        base: &[("rad", 1), ("s", -1)],
+        factor: 1.0,
+        offset: 0.0,
+        display: Some(("deg/s", DEG_PER_RAD)),
+    },
+    UnitDef {
+        name: "Hz",
+        base: &[("s", -1)],
+        factor: 1.0,
+        offset: 0.0,
+        display: None,
+    },
+];
+
+/// A Real type definition (SimpleType).
+pub struct TypeDef {
+    pub name: &'static str,
+    pub quantity: &'static str,
+    pub unit: Option<&'static str>,
+    pub display_unit: Option<&'static str>,
+    pub min: Option<f64>,
+    pub max: Option<f64>,
+}
+
+const fn real_type(
+    name: &'static str,
+    quantity: &'static str,
+    unit: Option<&'static str>,
+    display_unit: Option<&'static str>,
+) -> TypeDef {
+    TypeDef {
+        name,
+        quantity,
+        unit,
+        display_unit,
+        min: None,
+        max: None,
+    }
+}
+
+/// Type definitions.
+pub const TYPES: &[TypeDef] = &[
+    real_type(
+        "Temperature",
+        "ThermodynamicTemperature",
+        Some("degF"),
+        None,
+    ),
+    real_type("Angle", "Angle", Some("rad"), Some("deg")),
+    real_type(
+        "AngularVelocity",
+        "AngularVelocity",
+        Some("rad/s"),
+        Some("deg/s"),
+    ),
+    real_type("Velocity", "Velocity", Some("ft/s"), None),
+    real_type("Length", "Length", Some("ft"), None),
+    real_type("Frequency", "Frequency", Some("Hz"), None),
+    TypeDef {
+        name: "Uncertainty",
+        quantity: "Dimensionless",
+        unit: None,
+        display_unit: None,
+        min: Some(-1.0),
+        max: Some(1.0),
+    },
+];
+
+/// The values of one instance's variables, in table order (outputs hold 0 here: a model
+/// computes them), with generic access by (type, value reference) and the range checks.
+#[derive(Debug, Clone)]
+pub struct VariableStore {
+    vars: &'static [VarDef],
+    values: Vec<f64>,
+}
+
+/// What a successful set call did.
+#[derive(Debug, Default, Clone, PartialEq)]
+pub struct SetReport {
+    /// One message per value that was refused (out of range or non-finite) and not applied.
+    pub discarded: Vec<String>,
+    /// A parameter changed value (a model derived from the parameters must be rebuilt).
+    pub parameters_changed: bool,
+}
+
+impl VariableStore {
+    /// The start values of `vars` (outputs 0).
+    pub fn new(vars: &'static [VarDef]) -> Self {
+        let mut s = VariableStore {
+            vars,
+            values: Vec::new(),
+        };
+        s.reset();
+        s
+    }
+
+    /// Back to the start values.
+    pub fn reset(&mut self) {
+        self.values = self
+            .vars
+            .iter()
+            .map(|v| {
+                if v.causality == Causality::Output {
+                    0.0
+                } else {
+                    v.start.unwrap_or(0.0)
+                }
+            })
+            .collect();
+    }
+
+    /// The table.
+    pub fn vars(&self) -> &'static [VarDef] {
+        self.vars
+    }
+
+    /// All values, in table order.
+    pub fn values(&self) -> &[f64] {
+        &self.values
+    }
+
+    /// Position in the table of (type, value reference).
+    pub fn index(&self, ty: VarType, vr: u32) -> Option<usize> {
+        self.vars.iter().position(|v| v.ty == ty && v.vr == vr)
+    }
+
+    /// Position in the table of a variable the model itself declares (panics otherwise).
+    pub fn index_of(&self, ty: VarType, vr: u32) -> usize {
+        self.index(ty, vr)
+            .expect("value reference of the model's own table")
+    }
+
+    /// Value at table position `k`.
+    pub fn at(&self, k: usize) -> f64 {
+        self.values[k]
+    }
+
+    /// Positions of `vrs` of type `ty`, refusing an unknown reference.
+    pub fn indices(&self, ty: VarType, vrs: &[u32]) -> Result<Vec<usize>, ModelError> {
+        vrs.iter()
+            .map(|vr| {
+                self.index(ty, *vr).ok_or_else(|| {
+                    ModelError::Refused(format!("unknown {ty:?} value reference {vr}"))
+                })
+            })
+            .collect()
+    }
+
+    /// Set values (as f64; Integers and Booleans converted by the caller). The whole call is
+    /// validated first (unknown reference, an output, a fixed parameter after initialization:
+    /// refused, nothing changes); then each value outside [min, max] or non-finite is
+    /// discarded (reported, not applied) and the others are applied.
+    pub fn set(
+        &mut self,
+        ty: VarType,
+        vrs: &[u32],
+        values: &[f64],
+        phase: Phase,
+    ) -> Result<SetReport, ModelError> {
+        let idx = self.indices(ty, vrs)?;
+        for k in &idx {
+            let var = &self.vars[*k];
+            match var.causality {
+                Causality::Output => {
+                    return Err(ModelError::Refused(format!(
+                        "'{}' is an output and cannot be set",
+                        var.name
+                    )))
+                }
+                Causality::Parameter if phase != Phase::Configuration => {
+                    return Err(ModelError::Refused(format!(
+                        "'{}' is a fixed parameter and can only be set before the end of initialization mode",
+                        var.name
+                    )))
+                }
+                _ => {}
+            }
+        }
+        let mut report = SetReport::default();
+        for (k, v) in idx.iter().zip(values) {
+            let var = self.vars[*k];
+            let bad = !v.is_finite()
+                || var.min.is_some_and(|m| *v < m)
+                || var.max.is_some_and(|m| *v > m);
+            if bad {
+                report.discarded.push(format!(
+                    "value {v} for '{}' refused (outside [{}, {}] or non-finite); keeping {}",
+                    var.name,
+                    var.min.map_or("-inf".into(), |m| m.to_string()),
+                    var.max.map_or("+inf".into(), |m| m.to_string()),
+                    self.values[*k]
+                ));
+            } else {
+                if var.causality == Causality::Parameter && self.values[*k] != *v {
+                    report.parameters_changed = true;
+                }
+                self.values[*k] = *v;
+            }
+        }
+        Ok(report)
+    }
+
+    /// Check that `values` (in table order) could be this table's: the right count, inputs
+    /// and parameters in range, Integers integral, Booleans 0 or 1.
+    pub fn validate(&self, values: &[f64]) -> Result<(), String> {
+        if values.len() != self.vars.len() {
+            return Err(format!(
+                "{} values, the table has {} variables",
+                values.len(),
+                self.vars.len()
+            ));
+        }
+        for (v, x) in self.vars.iter().zip(values) {
+            if v.causality != Causality::Output
+                && (v.min.is_some_and(|m| *x < m) || v.max.is_some_and(|m| *x > m))
+            {
+                return Err(format!("value {x} of '{}' is out of range", v.name));
+            }
+            let integral = x.fract() == 0.0;
+            if (v.ty == VarType::Integer && !integral)
+                || (v.ty == VarType::Boolean && *x != 0.0 && *x != 1.0)
+            {
+                return Err(format!("value {x} of '{}' is not a {:?}", v.name, v.ty));
+            }
+        }
+        Ok(())
+    }
+
+    /// Replace all values (validated with [`VariableStore::validate`] first); returns whether
+    /// a parameter changed (bitwise).
+    pub fn replace(&mut self, values: Vec<f64>) -> Result<bool, String> {
+        self.validate(&values)?;
+        let changed = self
+            .vars
+            .iter()
+            .zip(self.values.iter().zip(&values))
+            .any(|(v, (a, b))| v.causality == Causality::Parameter && a.to_bits() != b.to_bits());
+        self.values = values;
+        Ok(changed)
+    }
+}
