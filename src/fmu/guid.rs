@@ -77,4 +77,17 @@ mod tests {
         assert_ne!(g1, guid(&controller::INFO, b"{}"));
         assert_eq!(g1, guid(&closed_loop::INFO, b"{}"));
     }
+
+    #[test]
+    fn guid_definition_unchanged() {
+        // the values of the definition before the tables moved to src/fmu/models/
+        assert_eq!(
+            guid(&closed_loop::INFO, b"{}"),
+            "{0888d22d-c73e-e523-01d8-90a23233ecb0}"
+        );
+        assert_eq!(
+            guid(&controller::INFO, b"{}"),
+            "{427313d3-feed-b6c6-83ab-faf156678339}"
+        );
+    }
 }
