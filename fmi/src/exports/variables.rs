@@ -284,6 +284,11 @@ pub unsafe extern "C" fn fmi2SetString(
             Ok(v) => v,
             Err(s) => return s,
         };
+        // unknown references first (as for the other types), before any string is read
+        let known = inst.read("fmi2SetString", |m| m.get_string(vrs).map(|_| ()));
+        if known != fmi2OK {
+            return known;
+        }
         let mut owned = Vec::with_capacity(nvr);
         for k in 0..vrs.len() {
             match super::string(*value.add(k)) {
