@@ -45,7 +45,10 @@ fn packaged() -> &'static Packaged {
         let mut z = zip::ZipArchive::new(std::fs::File::open(&fmu).unwrap()).unwrap();
         z.extract(&fmu_dir).unwrap();
         Packaged {
-            header: lib.header.clone().expect("the cargo route finds the header"),
+            header: lib
+                .header
+                .clone()
+                .expect("the cargo route finds the header"),
             library: lib.path,
             fmu_dir,
             guid: guid(&closed_loop::INFO, &bytes),

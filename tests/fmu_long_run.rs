@@ -24,9 +24,9 @@ mod fmu_dl;
 use nalgebra::{DMatrix, DVector};
 
 use fmu_dl::{unzipped, Instance, Lib, Unzipped, FMI2_OK, OUTPUTS, OUTPUT_NAMES};
+use hyperlpv::fmu::models::closed_loop::variables::{vr, T_RANGE};
 use hyperlpv::lti::expm::expm;
 use hyperlpv::sim::closed_loop::{closed_loop, out, LoopSettings, ScheduledController};
-use hyperlpv::fmu::models::closed_loop::variables::{vr, T_RANGE};
 use hyperlpv::sim::plant::from_model_and_design;
 use hyperlpv::sim::zoh::{Scheme, ZohPropagator, ZohTolerance};
 use hyperlpv::sim::AffineLinear;

@@ -493,8 +493,10 @@ mod tests {
             assert!(why(&|s| s.stop_time = Some(f64::NAN)).contains("stop time"));
             assert!(why(&|s| s.guid.push('x')).contains("GUID"));
             // the first variable of both tables has the range [0, 5000]; its value is at offset 4
-            assert!(why(&|s| s.model[4..12].copy_from_slice(&6000.0f64.to_le_bytes()))
-                .contains("out of range"));
+            assert!(
+                why(&|s| s.model[4..12].copy_from_slice(&6000.0f64.to_le_bytes()))
+                    .contains("out of range")
+            );
             std::fs::remove_dir_all(dir).unwrap();
         }
     }

@@ -5,9 +5,9 @@
 use std::ffi::{c_char, CString};
 use std::ptr::{null, null_mut};
 
-use hyperlpv::sim::fixture::fixture_controller;
 use hyperlpv::fmu::guid::guid;
 use hyperlpv::fmu::models::closed_loop::{self, variables::vr};
+use hyperlpv::sim::fixture::fixture_controller;
 use hyperlpv_fmi::fmi2Status::*;
 use hyperlpv_fmi::*;
 

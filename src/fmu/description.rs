@@ -243,7 +243,8 @@ impl ModelDescription {
     /// Serialize (UTF-8, indented by two spaces).
     pub fn to_xml(&self) -> String {
         let mut w = Writer::new_with_indent(Vec::new(), b' ', 2);
-        self.write(&mut w).expect("writing XML into memory cannot fail");
+        self.write(&mut w)
+            .expect("writing XML into memory cannot fail");
         let mut s = String::from_utf8(w.into_inner()).expect("quick-xml writes UTF-8");
         s.push('\n');
         s
@@ -261,7 +262,10 @@ impl ModelDescription {
                 ("description", self.description.as_str()),
                 ("version", self.version.as_str()),
                 ("generationTool", self.generation_tool.as_str()),
-                ("generationDateAndTime", self.generation_date_and_time.as_str()),
+                (
+                    "generationDateAndTime",
+                    self.generation_date_and_time.as_str(),
+                ),
                 ("variableNamingConvention", "flat"),
                 ("numberOfEventIndicators", "0"),
             ])
@@ -296,15 +300,14 @@ impl ModelDescription {
                     .write_empty()?;
                 self.write_units(w)?;
                 self.write_types(w)?;
-                w.create_element("LogCategories")
-                    .write_inner_content(|w| {
-                        for (n, d) in &self.log_categories {
-                            w.create_element("Category")
-                                .with_attributes([("name", n.as_str()), ("description", d.as_str())])
-                                .write_empty()?;
-                        }
-                        Ok(())
-                    })?;
+                w.create_element("LogCategories").write_inner_content(|w| {
+                    for (n, d) in &self.log_categories {
+                        w.create_element("Category")
+                            .with_attributes([("name", n.as_str()), ("description", d.as_str())])
+                            .write_empty()?;
+                    }
+                    Ok(())
+                })?;
                 let (t0, t1, dt) = self.default_experiment;
                 let (t0, t1, dt) = (fmt_f(t0), fmt_f(t1), fmt_f(dt));
                 w.create_element("DefaultExperiment")
@@ -356,7 +359,9 @@ impl ModelDescription {
                                 attrs.push(("offset".into(), fmt_f(u.offset)));
                             }
                             w.create_element("BaseUnit")
-                                .with_attributes(attrs.iter().map(|(k, v)| (k.as_str(), v.as_str())))
+                                .with_attributes(
+                                    attrs.iter().map(|(k, v)| (k.as_str(), v.as_str())),
+                                )
                                 .write_empty()?;
                             if let Some((d, f)) = &u.display {
                                 let f = fmt_f(*f);
@@ -441,7 +446,9 @@ impl ModelDescription {
                         .collect::<Vec<_>>()
                         .join(" ")
                 });
-                let mut e = w.create_element("Unknown").with_attribute(("index", idx.as_str()));
+                let mut e = w
+                    .create_element("Unknown")
+                    .with_attribute(("index", idx.as_str()));
                 if let Some(d) = &deps {
                     e = e.with_attribute(("dependencies", d.as_str()));
                 }
@@ -524,6 +531,10 @@ pub fn variability_name(v: Variability) -> &'static str {
 }
 
 /// The generated `modelDescription.xml` of `model` for a controller file's bytes.
-pub fn model_description(model: &ModelInfo, controller_bytes: &[u8], info: &GenerationInfo) -> String {
+pub fn model_description(
+    model: &ModelInfo,
+    controller_bytes: &[u8],
+    info: &GenerationInfo,
+) -> String {
     ModelDescription::new(model, controller_bytes, info).to_xml()
 }

@@ -372,7 +372,9 @@ mod tests {
         let bin = dir.join("bin");
         std::fs::create_dir_all(&bin).unwrap();
         let exe = bin.join("hyperlpv");
-        let e = locate_library_from(None, Some(&exe), None).unwrap_err().to_string();
+        let e = locate_library_from(None, Some(&exe), None)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("--library") && e.contains("source tree"), "{e}");
         // ../lib/ of the program's folder
         std::fs::create_dir_all(dir.join("lib")).unwrap();

@@ -42,7 +42,11 @@ unsafe fn get_values<T, U: Clone + Default>(
     vr: *const fmi2ValueReference,
     nvr: usize,
     value: *mut T,
-    read: impl Fn(&mut dyn hyperlpv::fmu::FmuModel, &[u32], &mut [U]) -> Result<(), hyperlpv::fmu::ModelError>,
+    read: impl Fn(
+        &mut dyn hyperlpv::fmu::FmuModel,
+        &[u32],
+        &mut [U],
+    ) -> Result<(), hyperlpv::fmu::ModelError>,
     convert: impl Fn(&U) -> T,
 ) -> fmi2Status {
     with(c, call, |inst| {
@@ -294,11 +298,7 @@ pub unsafe extern "C" fn fmi2SetString(
             match super::string(*value.add(k)) {
                 Some(s) => owned.push(s),
                 None => {
-                    return inst.refuse(
-                        fmi2Error,
-                        "fmi2SetString",
-                        &format!("value[{k}] is NULL"),
-                    )
+                    return inst.refuse(fmi2Error, "fmi2SetString", &format!("value[{k}] is NULL"))
                 }
             }
         }

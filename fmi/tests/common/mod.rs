@@ -10,10 +10,10 @@ use std::ffi::{c_char, c_void, CStr, CString};
 use std::ptr::{null, null_mut};
 use std::sync::Mutex;
 
-use hyperlpv::sim::fixture::fixture_controller;
 use hyperlpv::fmu::guid::guid;
 use hyperlpv::fmu::models::{closed_loop, controller};
 use hyperlpv::fmu::ModelInfo;
+use hyperlpv::sim::fixture::fixture_controller;
 use hyperlpv_fmi::fmi2Status::*;
 use hyperlpv_fmi::*;
 

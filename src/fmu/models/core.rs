@@ -208,8 +208,7 @@ pub fn decode_state(
     store: &crate::fmu::variables::VariableStore,
     nx: usize,
 ) -> Result<(Vec<f64>, Vec<f64>), ModelError> {
-    let (values, x) =
-        crate::fmu::model::state_bytes::decode(bytes).map_err(ModelError::Refused)?;
+    let (values, x) = crate::fmu::model::state_bytes::decode(bytes).map_err(ModelError::Refused)?;
     if x.len() != nx || values.len() != store.vars().len() {
         return Err(ModelError::Refused(format!(
             "state dimensions {} / {} do not match {} / {}",

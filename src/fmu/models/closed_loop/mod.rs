@@ -5,7 +5,9 @@
 
 pub mod variables;
 
-use crate::fmu::model::{state_bytes, FmuModel, ModelError, ModelInfo, Phase, Resources, SetReport};
+use crate::fmu::model::{
+    state_bytes, FmuModel, ModelError, ModelInfo, Phase, Resources, SetReport,
+};
 use crate::fmu::models::{decode_state, load_controller, typed_access_via_f64, AffineCore};
 use crate::fmu::variables::{Causality, VarType, VariableStore};
 use crate::sim::closed_loop::{closed_loop, out, states};
@@ -62,9 +64,8 @@ impl ClosedLoopModel {
     /// Build from the FMU's resources.
     pub fn new(res: &Resources<'_>) -> Result<Self, ModelError> {
         let (file, controller) = load_controller(res)?;
-        let plant = crate::sim::plant::from_model_and_design(&file.design).map_err(|e| {
-            ModelError::Failed(format!("plant from the controller's design: {e}"))
-        })?;
+        let plant = crate::sim::plant::from_model_and_design(&file.design)
+            .map_err(|e| ModelError::Failed(format!("plant from the controller's design: {e}")))?;
         let store = VariableStore::new(VARIABLES);
         let slots = Slots {
             temperature: store.index_of(VarType::Real, vr::TEMPERATURE),

@@ -4,7 +4,9 @@
 
 pub mod variables;
 
-use crate::fmu::model::{state_bytes, FmuModel, ModelError, ModelInfo, Phase, Resources, SetReport};
+use crate::fmu::model::{
+    state_bytes, FmuModel, ModelError, ModelInfo, Phase, Resources, SetReport,
+};
 use crate::fmu::models::{decode_state, load_controller, typed_access_via_f64, AffineCore};
 use crate::fmu::variables::{Causality, VarType, VariableStore};
 use crate::sim::{ScheduledController, Scheduling};
