@@ -407,3 +407,76 @@ impl VariableStore {
         Ok(changed)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fmu::models::closed_loop::variables::{vr, VARIABLES};
+
+    #[test]
+    fn set_validates_the_whole_call_then_discards_out_of_range_values() {
+        let mut s = VariableStore::new(VARIABLES);
+        let t = s.index_of(VarType::Real, vr::TEMPERATURE);
+        let e = s.index_of(VarType::Real, vr::ELEVON_CMD);
+        // unknown reference: refused, nothing set
+        let r = s.set(
+            VarType::Real,
+            &[vr::TEMPERATURE, 999],
+            &[10.0, 1.0],
+            Phase::Simulation,
+        );
+        assert!(matches!(r, Err(ModelError::Refused(m)) if m.contains("value reference 999")));
+        assert_eq!(s.at(t), 0.0);
+        // an output, a fixed parameter after initialization: refused
+        assert!(s
+            .set(VarType::Real, &[vr::ALPHA], &[1.0], Phase::Configuration)
+            .is_err());
+        let r = s.set(
+            VarType::Real,
+            &[vr::DELTA_DAMPING],
+            &[0.5],
+            Phase::Simulation,
+        );
+        assert!(matches!(r, Err(ModelError::Refused(m)) if m.contains("fixed parameter")));
+        // out of range: discarded, the other value applied
+        let r = s
+            .set(
+                VarType::Real,
+                &[vr::TEMPERATURE, vr::ELEVON_CMD],
+                &[6000.0, 0.1],
+                Phase::Simulation,
+            )
+            .unwrap();
+        assert_eq!(r.discarded.len(), 1);
+        assert!(!r.parameters_changed);
+        assert_eq!((s.at(t), s.at(e)), (0.0, 0.1));
+        let r = s
+            .set(
+                VarType::Real,
+                &[vr::DELTA_DAMPING],
+                &[0.5],
+                Phase::Configuration,
+            )
+            .unwrap();
+        assert!(r.parameters_changed);
+    }
+
+    #[test]
+    fn validate_refuses_wrong_counts_ranges_and_types() {
+        let s = VariableStore::new(VARIABLES);
+        let good = s.values().to_vec();
+        assert_eq!(s.validate(&good), Ok(()));
+        assert!(s.validate(&good[1..]).is_err());
+        let with = |k: usize, x: f64| {
+            let mut v = good.clone();
+            v[k] = x;
+            s.validate(&v).unwrap_err()
+        };
+        let t = s.index_of(VarType::Real, vr::TEMPERATURE);
+        assert!(with(t, 6000.0).contains("out of range"));
+        let i = s.index_of(VarType::Integer, vr::SCHEDULING);
+        assert!(with(i, 0.5).contains("Integer"));
+        let b = s.index_of(VarType::Boolean, vr::CONTROLLER_ENABLED);
+        assert!(with(b, 2.0).contains("Boolean"));
+    }
+}
