@@ -1,6 +1,8 @@
 //! The FMI 2.0 co-simulation state machine (standard, section 4.2.4) as data: which call is
 //! allowed in which state. Pure and safe; the boundary asks [`allowed`] before doing anything.
 
+use hyperlpv::fmu::Phase;
+
 /// States of a co-simulation slave.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum State {
@@ -105,16 +107,13 @@ pub fn allowed(call: Call, state: State) -> bool {
     }
 }
 
-/// Whether a variable of the given causality may be set in `state`: parameters (fixed) only
-/// before the end of initialization, inputs in Instantiated, InitializationMode, StepComplete.
-pub fn settable(is_input: bool, state: State) -> bool {
-    if is_input {
-        matches!(
-            state,
-            State::Instantiated | State::InitializationMode | State::StepComplete
-        )
-    } else {
-        matches!(state, State::Instantiated | State::InitializationMode)
+/// The model's [`Phase`] in `state`, for set calls: parameters (fixed) may change only
+/// before the end of initialization (Instantiated, InitializationMode), inputs whenever a
+/// set is allowed.
+pub fn phase(state: State) -> Phase {
+    match state {
+        State::Instantiated | State::InitializationMode => Phase::Configuration,
+        _ => Phase::Simulation,
     }
 }
 
@@ -134,8 +133,8 @@ mod tests {
         assert!(!allowed(Call::ExitInitializationMode, State::Instantiated));
         assert!(allowed(Call::Reset, State::Error));
         assert!(!allowed(Call::Reset, State::Fatal));
-        assert!(!settable(false, State::StepComplete));
-        assert!(settable(true, State::StepComplete));
+        assert_eq!(phase(State::StepComplete), Phase::Simulation);
+        assert_eq!(phase(State::InitializationMode), Phase::Configuration);
         for c in 0..7 {
             let s = State::from_code(c).unwrap();
             assert_eq!(s.code(), c);

@@ -24,7 +24,7 @@ use hyperlpv::fmu::model::SetReport;
 use hyperlpv::fmu::models::{by_guid, MODELS};
 use hyperlpv::fmu::{FmuModel, ModelError, ModelInfo, Phase, Resources, CONTROLLER_FILE};
 
-use crate::fsm::{allowed, Call, State};
+use crate::fsm::{allowed, phase, Call, State};
 use crate::log::{Category, Logger, LOG_CATEGORIES};
 use crate::snapshot::Snapshot;
 use crate::types::fmi2Status::{self, *};
@@ -325,11 +325,7 @@ impl Instance {
         call: &str,
         set: impl FnOnce(&mut dyn FmuModel, Phase) -> Result<SetReport, ModelError>,
     ) -> fmi2Status {
-        let phase = match self.state {
-            State::Instantiated | State::InitializationMode => Phase::Configuration,
-            _ => Phase::Simulation,
-        };
-        match set(self.model.as_mut(), phase) {
+        match set(self.model.as_mut(), phase(self.state)) {
             Ok(report) => {
                 for m in &report.discarded {
                     self.log(fmi2Discard, &format!("{call}: {m}"));
