@@ -24,6 +24,7 @@ pub mod controller;
 #[cfg(feature = "sdp")]
 pub mod design;
 pub mod files;
+pub mod fmu;
 pub mod interconnect;
 #[cfg(all(feature = "sdp", feature = "report"))]
 pub mod report;
