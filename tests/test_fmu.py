@@ -7,7 +7,7 @@ synthesized controller) and skip the tests whose assertions only make sense for 
 synthesized controller (the Fig. 9 performance claims), saying so.
 
 The accuracy reference is an independent Python implementation of the closed-loop equations
-of SPEC 5 (the SPEC's numbers, the controller read from resources/controller.json), with the
+of docs/simulation.md §2 (the numbers of docs/model.md, the controller read from resources/controller.json), with the
 inputs sampled at the communication points and held, integrated by scipy's RK45 at rtol 1e-10
 step by step, and by the exact zero-order hold through scipy.linalg.expm.
 """
@@ -126,7 +126,7 @@ def run(slave, h, temps, elevs, outputs=("alpha",)):
 
 
 # ------------------------------------------------------------------------------------------
-# An independent implementation of the closed loop of SPEC 5 (the SPEC's numbers).
+# An independent implementation of the closed loop of docs/simulation.md §2 (the numbers of docs/model.md).
 
 A_RIGID = np.array([[0, 0, -7702.0808, 7702.0808, 0],
                     [0, -0.001346, 21.284, -32.2, 0],

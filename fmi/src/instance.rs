@@ -3,7 +3,7 @@
 //! belong to the model ([`hyperlpv::fmu::FmuModel`]), chosen at instantiation by the GUID
 //! from the registry [`hyperlpv::fmu::models::MODELS`].
 //!
-//! Semantics fixed by SPEC 5 where the standard leaves room:
+//! Semantics fixed by docs/fmu.md §4 where the standard leaves room:
 //! - a call in a state where the standard does not allow it, a NULL pointer or an unknown
 //!   value reference returns fmi2Error, logs the call, the state and the reason, and changes
 //!   nothing (the instance stays in its state): the request is refused before anything is done;

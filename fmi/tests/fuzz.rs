@@ -3,7 +3,7 @@
 //! negative, zero, non-finite and huge step sizes, wrong communication points, unknown and
 //! wrong-type value references, NULL arrays, corrupted serialized states), against a
 //! REFERENCE MODEL of the FMI 2.0 state machine written in this test (the standard's table in
-//! `common::standard_allows` plus the FMU's documented semantics, SPEC 5), not `fsm.rs`.
+//! `common::standard_allows` plus the FMU's documented semantics, docs/fmu.md §4), not `fsm.rs`.
 //!
 //! Invariants checked on every call: no panic (a caught panic would show as fmi2Fatal, which
 //! must never occur), the status is the one the reference model predicts, every non-OK
@@ -52,7 +52,7 @@ enum Kind {
     Output,
 }
 
-/// The test's own copy of the variable tables (SPEC 5): (vr, type, kind, start, min, max).
+/// The test's own copy of the variable tables (docs/fmu.md §2): (vr, type, kind, start, min, max).
 type VarRow = (u32, Ty, Kind, f64, Option<f64>, Option<f64>);
 
 fn table(v: Variant) -> Vec<VarRow> {

@@ -18,7 +18,7 @@
 //! returns fmi2Fatal, and no legitimate call sequence panics: that is what the fuzz test
 //! checks; a state saved in Fatal is refused by fmi2SetFMUstate).
 //!
-//! Semantics where the standard leaves room (SPEC 5): a REFUSED request (a call not allowed
+//! Semantics where the standard leaves room (docs/fmu.md §4): a REFUSED request (a call not allowed
 //! in the state, NULL pointers, unknown or wrong-type value references, bad arguments)
 //! returns fmi2Error, logs the call, the reason and the state, and changes nothing: the
 //! instance stays in its state. This test checks that too, for every disallowed cell.
@@ -776,7 +776,7 @@ fn error_state_and_recovery() {
     }
 }
 
-/// After a REFUSED call (fmi2Error without a failure) nothing changed (SPEC 5): the instance
+/// After a REFUSED call (fmi2Error without a failure) nothing changed (docs/fmu.md §4): the instance
 /// goes on in its state, values and time untouched.
 #[test]
 fn refusals_change_nothing() {

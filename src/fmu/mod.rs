@@ -41,5 +41,5 @@ pub const LOG_CATEGORIES: &[(&str, &str)] = &[
     ("logCalls", "Every fmi2 call (debug)"),
 ];
 
-/// DefaultExperiment (start, stop, step), SPEC 5.
+/// DefaultExperiment (start, stop, step), docs/fmu.md §1.
 pub const DEFAULT_EXPERIMENT: (f64, f64, f64) = (0.0, 10.0, 1e-3);

@@ -132,7 +132,7 @@ pub struct UnitDef {
     pub display: Option<(&'static str, f64)>,
 }
 
-/// The units of both FMUs (SPEC 5): degF as K with factor 5/9 and offset 255.372222
+/// The units of both FMUs (docs/fmu.md §3): degF as K with factor 5/9 and offset 255.372222
 /// (0 degF = 459.67 * 5/9 K), ft as m with factor 0.3048 (exact by definition), rad with a
 /// deg display unit, Hz as s^-1.
 pub const UNITS: &[UnitDef] = &[

@@ -1,11 +1,11 @@
-//! The variable table of `HypersonicLPV` (the closed loop, SPEC 5), in modelDescription
+//! The variable table of `HypersonicLPV` (the closed loop, docs/fmu.md §2), in modelDescription
 //! order, and its value-reference constants.
 
 use crate::fmu::variables::{output, var, Causality::*, VarDef, VarType::*, Variability::*};
 
 pub use crate::fmu::models::T_RANGE;
 
-/// Range of the outer-loop elevon command (rad), SPEC 5.
+/// Range of the outer-loop elevon command (rad), docs/fmu.md §2.
 pub const ELEVON_CMD_RANGE: (f64, f64) = (-0.5, 0.5);
 
 /// Value references of the closed-loop FMU.
