@@ -15,44 +15,69 @@ use super::{CONTROLLER_FILE, DEFAULT_EXPERIMENT, LOG_CATEGORIES};
 /// What the packager records about the build in modelDescription.xml.
 #[derive(Debug, Clone)]
 pub struct GenerationInfo {
+    /// The generating tool and its revision.
     pub tool: String,
     /// ISO 8601 UTC date-time, e.g. 2026-12-13T06:00:00Z.
     pub date_time: String,
+    /// Version of the model (the crate version).
     pub version: String,
 }
 
 /// `<CoSimulation>` capability flags.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CoSimulation {
+    /// modelIdentifier: the shared library's base name.
     pub model_identifier: String,
+    /// needsExecutionTool.
     pub needs_execution_tool: bool,
+    /// canHandleVariableCommunicationStepSize.
     pub can_handle_variable_communication_step_size: bool,
+    /// canInterpolateInputs.
     pub can_interpolate_inputs: bool,
+    /// maxOutputDerivativeOrder.
     pub max_output_derivative_order: u32,
+    /// canRunAsynchronuously (the standard's spelling).
     pub can_run_asynchronuously: bool,
+    /// canBeInstantiatedOnlyOncePerProcess.
     pub can_be_instantiated_only_once_per_process: bool,
+    /// canNotUseMemoryManagementFunctions.
     pub can_not_use_memory_management_functions: bool,
+    /// canGetAndSetFMUstate.
     pub can_get_and_set_fmu_state: bool,
+    /// canSerializeFMUstate.
     pub can_serialize_fmu_state: bool,
+    /// providesDirectionalDerivative.
     pub provides_directional_derivative: bool,
 }
 
 /// The start/min/max and type attributes of a ScalarVariable.
 #[derive(Debug, Clone, PartialEq)]
 pub enum TypedValue {
+    /// A Real variable.
     Real {
+        /// declaredType (a TypeDefinitions entry).
         declared_type: Option<String>,
+        /// unit.
         unit: Option<String>,
+        /// min.
         min: Option<f64>,
+        /// max.
         max: Option<f64>,
+        /// start (None for calculated outputs).
         start: Option<f64>,
     },
+    /// An Integer variable.
     Integer {
+        /// min.
         min: Option<i64>,
+        /// max.
         max: Option<i64>,
+        /// start.
         start: Option<i64>,
     },
+    /// A Boolean variable.
     Boolean {
+        /// start.
         start: Option<bool>,
     },
 }
@@ -60,64 +85,99 @@ pub enum TypedValue {
 /// `<ScalarVariable>`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ScalarVariable {
+    /// name.
     pub name: String,
+    /// valueReference.
     pub value_reference: u32,
+    /// description.
     pub description: String,
+    /// causality.
     pub causality: Causality,
+    /// variability.
     pub variability: Variability,
     /// `initial="exact"` (parameters).
     pub initial_exact: bool,
+    /// The type element with its attributes.
     pub value: TypedValue,
 }
 
 /// `<Unknown>` of ModelStructure: 1-based index, dependencies (None: not given).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Unknown {
+    /// 1-based index of the variable in ModelVariables.
     pub index: usize,
+    /// dependencies (1-based indices; None: not given).
     pub dependencies: Option<Vec<usize>>,
 }
 
 /// The whole modelDescription.xml.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ModelDescription {
+    /// modelName.
     pub model_name: String,
+    /// guid.
     pub guid: String,
+    /// description.
     pub description: String,
+    /// Version of the model (the crate version).
     pub version: String,
+    /// generationTool.
     pub generation_tool: String,
+    /// generationDateAndTime.
     pub generation_date_and_time: String,
+    /// The CoSimulation element.
     pub co_simulation: CoSimulation,
+    /// UnitDefinitions.
     pub units: Vec<UnitOut>,
+    /// TypeDefinitions.
     pub types: Vec<TypeOut>,
+    /// LogCategories: (name, description).
     pub log_categories: Vec<(String, String)>,
     /// (start, stop, step).
     pub default_experiment: (f64, f64, f64),
+    /// Version of the value-reference interface (an Annotation).
     pub interface_version: u32,
+    /// Name of the controller file in resources/ (an Annotation).
     pub controller_file: String,
+    /// SHA-256 of the controller file (an Annotation).
     pub controller_sha256: String,
+    /// ModelVariables, in value-reference order of the table.
     pub variables: Vec<ScalarVariable>,
+    /// ModelStructure/Outputs.
     pub outputs: Vec<Unknown>,
+    /// ModelStructure/InitialUnknowns.
     pub initial_unknowns: Vec<Unknown>,
 }
 
 /// `<Unit>`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct UnitOut {
+    /// name.
     pub name: String,
+    /// BaseUnit exponents: (symbol, exponent).
     pub base: Vec<(String, i32)>,
+    /// BaseUnit factor.
     pub factor: f64,
+    /// BaseUnit offset.
     pub offset: f64,
+    /// DisplayUnit: (name, factor).
     pub display: Option<(String, f64)>,
 }
 
 /// `<SimpleType>` with a `<Real>`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TypeOut {
+    /// name.
     pub name: String,
+    /// quantity.
     pub quantity: String,
+    /// unit.
     pub unit: Option<String>,
+    /// displayUnit.
     pub display_unit: Option<String>,
+    /// min.
     pub min: Option<f64>,
+    /// max.
     pub max: Option<f64>,
 }
 

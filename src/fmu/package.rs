@@ -34,7 +34,9 @@ pub const HEADER_FILE: &str = "HypersonicLPV_fmi2.h";
 /// The shared library to package, and its C header if one was found.
 #[derive(Debug, Clone)]
 pub struct Library {
+    /// The `.so` file.
     pub path: PathBuf,
+    /// The C header, when one was found.
     pub header: Option<PathBuf>,
 }
 

@@ -15,34 +15,48 @@ pub const INTERFACE_VERSION: u32 = 1;
 /// FMI base type of a variable.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum VarType {
+    /// FMI Real (f64).
     Real,
+    /// FMI Integer (i32).
     Integer,
+    /// FMI Boolean.
     Boolean,
 }
 
 /// FMI causality.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Causality {
+    /// Set before or during initialization, fixed afterwards.
     Parameter,
+    /// Set by the host between steps.
     Input,
+    /// Computed by the model.
     Output,
 }
 
 /// FMI variability.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Variability {
+    /// Constant after initialization.
     Fixed,
+    /// May change at any time.
     Continuous,
+    /// Changes only at communication points.
     Discrete,
 }
 
 /// One scalar variable.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct VarDef {
+    /// Name (as in modelDescription.xml).
     pub name: &'static str,
+    /// Value reference (unique per type).
     pub vr: u32,
+    /// FMI type.
     pub ty: VarType,
+    /// Causality.
     pub causality: Causality,
+    /// Variability.
     pub variability: Variability,
     /// Declared type in TypeDefinitions (carries quantity, unit, display unit).
     pub declared_type: Option<&'static str>,
@@ -50,8 +64,11 @@ pub struct VarDef {
     pub unit: Option<&'static str>,
     /// Start value (Boolean: 0/1); `None` for outputs (initial = calculated).
     pub start: Option<f64>,
+    /// Smallest accepted value (None: unbounded).
     pub min: Option<f64>,
+    /// Largest accepted value (None: unbounded).
     pub max: Option<f64>,
+    /// Description shown by hosts.
     pub description: &'static str,
     /// For outputs: the inputs they depend on directly (direct feedthrough).
     pub depends_on: &'static [&'static str],
@@ -125,10 +142,15 @@ pub const DEG_PER_RAD: f64 = 180.0 / std::f64::consts::PI;
 /// Unit definitions: (name, SI base exponents as (symbol, exponent), factor, offset,
 /// display unit (name, factor)). FMI: value_SI = factor * value + offset.
 pub struct UnitDef {
+    /// Name (as in modelDescription.xml).
     pub name: &'static str,
+    /// SI base units with their exponents.
     pub base: &'static [(&'static str, i32)],
+    /// value_SI = factor * value + offset.
     pub factor: f64,
+    /// value_SI = factor * value + offset.
     pub offset: f64,
+    /// Display unit and its factor (display = factor * value).
     pub display: Option<(&'static str, f64)>,
 }
 
@@ -182,11 +204,17 @@ pub const UNITS: &[UnitDef] = &[
 
 /// A Real type definition (SimpleType).
 pub struct TypeDef {
+    /// Name (as in modelDescription.xml).
     pub name: &'static str,
+    /// Physical quantity.
     pub quantity: &'static str,
+    /// Unit (one of [`UNITS`]).
     pub unit: Option<&'static str>,
+    /// Default display unit.
     pub display_unit: Option<&'static str>,
+    /// Smallest accepted value (None: unbounded).
     pub min: Option<f64>,
+    /// Largest accepted value (None: unbounded).
     pub max: Option<f64>,
 }
 

@@ -10,23 +10,41 @@ pub const ELEVON_CMD_RANGE: (f64, f64) = (-0.5, 0.5);
 
 /// Value references of the closed-loop FMU.
 pub mod vr {
+    /// Value reference of `temperature`.
     pub const TEMPERATURE: u32 = 0;
+    /// Value reference of `elevon_cmd`.
     pub const ELEVON_CMD: u32 = 1;
+    /// Value reference of `delta_damping`.
     pub const DELTA_DAMPING: u32 = 2;
+    /// Value reference of `delta_frequency`.
     pub const DELTA_FREQUENCY: u32 = 3;
+    /// Value reference of `delta_mode_shape`.
     pub const DELTA_MODE_SHAPE: u32 = 4;
+    /// Value reference of `alpha`.
     pub const ALPHA: u32 = 10;
+    /// Value reference of `alpha_desired`.
     pub const ALPHA_DESIRED: u32 = 11;
+    /// Value reference of `alpha_measured`.
     pub const ALPHA_MEASURED: u32 = 12;
+    /// Value reference of `elevon`.
     pub const ELEVON: u32 = 13;
+    /// Value reference of `controller_cmd`.
     pub const CONTROLLER_CMD: u32 = 14;
+    /// Value reference of `mode_frequency`.
     pub const MODE_FREQUENCY: u32 = 15;
+    /// Value reference of `mode_damping`.
     pub const MODE_DAMPING: u32 = 16;
+    /// Value reference of `pitch_rate`.
     pub const PITCH_RATE: u32 = 17;
+    /// Value reference of `pitch_angle`.
     pub const PITCH_ANGLE: u32 = 18;
+    /// Value reference of `velocity`.
     pub const VELOCITY: u32 = 19;
+    /// Value reference of `altitude`.
     pub const ALTITUDE: u32 = 20;
+    /// Value reference of `scheduling`.
     pub const SCHEDULING: u32 = 100;
+    /// Value reference of `controller_enabled`.
     pub const CONTROLLER_ENABLED: u32 = 200;
 }
 

@@ -7,10 +7,15 @@ pub use crate::fmu::models::T_RANGE;
 
 /// Value references of the controller-only FMU.
 pub mod vr {
+    /// Value reference of `temperature`.
     pub const TEMPERATURE: u32 = 0;
+    /// Value reference of `alpha_measured`.
     pub const ALPHA_MEASURED: u32 = 1;
+    /// Value reference of `alpha_desired`.
     pub const ALPHA_DESIRED: u32 = 2;
+    /// Value reference of `controller_cmd`.
     pub const CONTROLLER_CMD: u32 = 10;
+    /// Value reference of `scheduling`.
     pub const SCHEDULING: u32 = 100;
 }
 
