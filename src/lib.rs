@@ -1,14 +1,33 @@
 //! hyperlpv: LPV modeling, gain-scheduled H-infinity synthesis, robustness analysis and
 //! FMI 2.0 export for structural dynamics with aerothermoelastic effects
 //! (Lind, "Linear Parameter-Varying Modeling and Control of Structural Dynamics with
-//! Aerothermoelastic Effects").
+//! Aerothermoelastic Effects"). The methods are described in `docs/` (index `docs/README.md`).
 //!
-//! Module map (one idea each):
-//! - [`lti`]: linear time-invariant toolkit (state space, transfer functions,
-//!   interconnections, H-infinity norm, matrix exponential, balancing);
-//! - [`lpv`]: affine parameter-dependent state space, parameter boxes, LFT form, and the
-//!   modal and second-order modeling routes of the seed;
-//! - [`model`]: the hypersonic vehicle example, every number once with provenance.
+//! Module map (one idea each; features in brackets):
+//! - [`error`]: the one error type; refusals name the field at fault;
+//! - [`lti`]: linear time-invariant toolkit: state space, dense helpers (`linalg`), transfer
+//!   functions, interconnections with the one closed-loop builder `ops::lft_lower`, Lyapunov
+//!   equations, balancing, modes, H-infinity norm, matrix exponential;
+//! - [`lpv`]: the parameter box and the one parameter-varying system type `VertexSystem`
+//!   (plus the affine form and the LFT, modal and second-order modeling routes);
+//! - [`model`]: the hypersonic vehicle example, every number once with its provenance;
+//! - [`interconnect`]: the generalized plant of the hypersonic design (docs/interconnection.md);
+//! - [`sdp`]: the LMI layer over Clarabel and its typed solver status [`sdp` for the solver];
+//! - [`synthesis`]: polytopic LPV H-infinity synthesis by stage, and the independent
+//!   certificate [`sdp`];
+//! - [`design`]: the application layer of a synthesis run: design file, pipeline with
+//!   verification, controller-file export, summary [`sdp`];
+//! - [`controller`]: the controller file, the interface between synthesis, analysis and FMUs;
+//! - [`analysis`]: mixed real/complex mu bounds and sweeps [`sdp`];
+//! - [`sim`]: the closed-loop simulation core of the FMUs and the report;
+//! - [`study`]: the robustness study of a controller file [`sdp`]; [`report`]: its figures
+//!   and summaries [`sdp`, `report`];
+//! - [`fmu`]: the FMU model trait, the models in their own rooms, the GUID, and (binary only)
+//!   modelDescription, documentation and packaging; the C boundary is the `fmi/` crate;
+//! - [`files`]: atomic file output;
+//! - `cli`: the `hyperlpv` program's subcommands, thin [`cli`].
+
+#![warn(missing_docs)]
 
 pub mod error;
 pub mod lpv;

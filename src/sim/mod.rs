@@ -18,5 +18,5 @@ pub mod zoh;
 
 pub use affine::AffineLinear;
 pub use closed_loop::{LoopSettings, ScheduledController, Scheduling};
-pub use plant::{PhysicalPlant, PlantData};
+pub use plant::PhysicalPlant;
 pub use zoh::{ZohPropagator, ZohTolerance};

@@ -42,9 +42,6 @@ pub struct PhysicalPlant {
     pub mode_shape_weight: f64,
 }
 
-/// The former name of [`PhysicalPlant`], kept for the FMU crate's call sites.
-pub type PlantData = PhysicalPlant;
-
 /// Indices of the rigid states in the 5-state vector.
 pub const H: usize = 0;
 pub const V: usize = 1;

@@ -11,7 +11,7 @@ use crate::fmu::model::{
 use crate::fmu::models::{decode_state, load_controller, typed_access_via_f64, AffineCore};
 use crate::fmu::variables::{Causality, VarType, VariableStore};
 use crate::sim::closed_loop::{closed_loop, out, states};
-use crate::sim::{LoopSettings, PlantData, ScheduledController, Scheduling};
+use crate::sim::{LoopSettings, PhysicalPlant, ScheduledController, Scheduling};
 
 use variables::{vr, VARIABLES};
 
@@ -55,7 +55,7 @@ struct Slots {
 pub struct ClosedLoopModel {
     store: VariableStore,
     slots: Slots,
-    plant: PlantData,
+    plant: PhysicalPlant,
     controller: ScheduledController,
     core: AffineCore,
 }
