@@ -59,9 +59,13 @@ pub fn from_rows(field: &str, rows: &Rows, nrows: usize, ncols: usize) -> Result
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[allow(non_snake_case)]
 pub struct ControllerMatrices {
+    /// Controller state matrix A_K.
     pub A: Rows,
+    /// B_K: controller states from the measurements y (rad).
     pub B: Rows,
+    /// C_K: output u (rad) from the controller states.
     pub C: Rows,
+    /// D_K: feedthrough y -> u.
     pub D: Rows,
 }
 
@@ -70,22 +74,35 @@ pub struct ControllerMatrices {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[allow(non_snake_case)]
 pub struct PlantRows {
+    /// A at this vertex (scaled synthesis state coordinates).
     pub A: Rows,
+    /// B1: exogenous inputs w -> state.
     pub B1: Rows,
+    /// B2: control input u -> state.
     pub B2: Rows,
+    /// C1: state -> regulated outputs z.
     pub C1: Rows,
+    /// C2: state -> measurements y.
     pub C2: Rows,
+    /// D11: w -> z.
     pub D11: Rows,
+    /// D12: u -> z.
     pub D12: Rows,
+    /// D21: w -> y.
     pub D21: Rows,
+    /// D22: u -> y (zero).
     pub D22: Rows,
 }
 
 /// One vertex of the parameter box with its controller and generalized plant.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Vertex {
+    /// The corner's parameter values (must equal the box corner of this index,
+    /// docs/controller-file.md §3).
     pub parameters: Vec<f64>,
+    /// The vertex controller.
     pub controller: ControllerMatrices,
+    /// The generalized plant at this vertex.
     pub generalized_plant: PlantRows,
 }
 
@@ -106,6 +123,7 @@ pub struct Design {
     pub w_n: f64,
     /// Desired elastic mode: natural frequency in Hz and damping ratio.
     pub desired_frequency_hz: f64,
+    /// Desired elastic mode damping ratio.
     pub desired_damping: f64,
     /// `short_period` or `four_state`.
     pub rigid_synthesis_model: String,
@@ -118,19 +136,27 @@ pub struct Design {
 /// The whole controller file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ControllerFile {
+    /// Schema version, [`FORMAT_VERSION`].
     pub format_version: u32,
     /// gamma_opt, the synthesis LMI bound.
     pub gamma: f64,
     /// The independently certified closed-loop LPV gamma (the only number called certified).
     pub gamma_certified: f64,
+    /// Parameter names (`["temperature"]` for the hypersonic design).
     pub parameter_names: Vec<String>,
     /// [lower, upper] per parameter.
     pub parameter_bounds: Vec<[f64; 2]>,
+    /// One entry per box corner (docs/controller-file.md §3).
     pub vertices: Vec<Vertex>,
+    /// Names of the exogenous inputs w (docs/interconnection.md §1).
     pub w_names: Vec<String>,
+    /// Names of the regulated outputs z.
     pub z_names: Vec<String>,
+    /// Names of the measurements y.
     pub y_names: Vec<String>,
+    /// Names of the control inputs u.
     pub u_names: Vec<String>,
+    /// The design choices the controller came from.
     pub design: Design,
 }
 

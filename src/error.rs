@@ -7,32 +7,60 @@ use thiserror::Error;
 pub enum Error {
     /// A matrix or value contains NaN or Inf. `field` names it (e.g. "A", "B_e", "A_1").
     #[error("non-finite value in {field}: {detail}")]
-    NonFinite { field: String, detail: String },
+    NonFinite {
+        /// The matrix or value at fault.
+        field: String,
+        /// Where and what the bad entry is (e.g. "entry (1, 0) = NaN").
+        detail: String,
+    },
     /// Dimensions that must agree do not.
     #[error("dimension mismatch in {field}: expected {expected}, got {got}")]
     Dimension {
+        /// The matrix or argument at fault.
         field: String,
+        /// The dimension that was required.
         expected: String,
+        /// The dimension that was given.
         got: String,
     },
     /// Any other invalid argument (empty box, too few rows, out-of-range value, ...).
     #[error("invalid {field}: {reason}")]
-    Invalid { field: String, reason: String },
+    Invalid {
+        /// The argument, key or matrix at fault.
+        field: String,
+        /// Why it is refused.
+        reason: String,
+    },
     /// A numerical routine failed (singular matrix, no convergence, unstable system ...).
     #[error("numerical failure in {routine}: {reason}")]
-    Numerical { routine: String, reason: String },
+    Numerical {
+        /// The routine that failed.
+        routine: String,
+        /// What went wrong.
+        reason: String,
+    },
     /// The SDP solver did not return a solved status. The status and residuals are kept.
     #[error("SDP solver status {status} in {problem} (primal residual {primal_residual:.3e}, dual residual {dual_residual:.3e}, iterations {iterations})")]
     Solver {
+        /// Name of the SDP problem.
         problem: String,
+        /// The solver's final status.
         status: crate::sdp::SdpStatus,
+        /// Primal residual at termination.
         primal_residual: f64,
+        /// Dual residual at termination.
         dual_residual: f64,
+        /// Interior-point iterations taken.
         iterations: u32,
     },
     /// File or I/O problem, with the path.
     #[error("I/O error on {path}: {reason}")]
-    Io { path: String, reason: String },
+    Io {
+        /// The file path.
+        path: String,
+        /// What went wrong (the underlying error message).
+        reason: String,
+    },
 }
 
 /// Library result alias.

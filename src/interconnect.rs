@@ -42,14 +42,23 @@ use crate::model::{HypersonicModel, RigidModel};
 /// `[w; u] -> [z; y]` ([`FrozenPlant::system`] gives it as one system).
 #[derive(Debug, Clone, PartialEq)]
 pub struct FrozenPlant {
+    /// State matrix A (n x n).
     pub a: DMatrix<f64>,
+    /// B1: state input matrix of the exogenous inputs w (n x nw).
     pub b1: DMatrix<f64>,
+    /// B2: state input matrix of the control input u (n x nu).
     pub b2: DMatrix<f64>,
+    /// C1: regulated outputs z from the state (nz x n).
     pub c1: DMatrix<f64>,
+    /// C2: measurements y from the state (ny x n).
     pub c2: DMatrix<f64>,
+    /// D11: feedthrough w -> z (nz x nw).
     pub d11: DMatrix<f64>,
+    /// D12: feedthrough u -> z (nz x nu).
     pub d12: DMatrix<f64>,
+    /// D21: feedthrough w -> y (ny x nw).
     pub d21: DMatrix<f64>,
+    /// D22: feedthrough u -> y (ny x nu); must be zero for [`GeneralizedPlant::new`].
     pub d22: DMatrix<f64>,
 }
 
@@ -98,10 +107,15 @@ impl FrozenPlant {
 /// The parameter-dependent blocks `A, B1, C1, D11` of a [`GeneralizedPlant`] at one vertex.
 #[derive(Debug, Clone, PartialEq)]
 pub struct VaryingBlocks {
+    /// The vertex's parameter values (the corner [`ParameterBox::vertex`] of this index).
     pub parameters: Vec<f64>,
+    /// A at this vertex.
     pub a: DMatrix<f64>,
+    /// B1 (w -> state) at this vertex.
     pub b1: DMatrix<f64>,
+    /// C1 (state -> z) at this vertex.
     pub c1: DMatrix<f64>,
+    /// D11 (w -> z) at this vertex.
     pub d11: DMatrix<f64>,
 }
 
@@ -111,11 +125,17 @@ pub struct VaryingBlocks {
 /// split out once.
 #[derive(Debug, Clone, PartialEq)]
 pub struct GeneralizedPlant {
+    /// The parameter box whose corners the vertices sit at.
     pub parameters: ParameterBox,
+    /// Parameter-dependent blocks, one per vertex (`vertices[j]` at [`ParameterBox::vertex`]`(j)`).
     pub vertices: Vec<VaryingBlocks>,
+    /// B2 (u -> state), common to all vertices.
     pub b2: DMatrix<f64>,
+    /// C2 (state -> y), common to all vertices.
     pub c2: DMatrix<f64>,
+    /// D12 (u -> z), common to all vertices.
     pub d12: DMatrix<f64>,
+    /// D21 (w -> y), common to all vertices.
     pub d21: DMatrix<f64>,
 }
 
@@ -222,18 +242,23 @@ impl GeneralizedPlant {
             .collect::<Result<Vec<_>>>()?;
         Self::new(parameters, corners)
     }
+    /// Number of states n.
     pub fn nx(&self) -> usize {
         self.b2.nrows()
     }
+    /// Number of control inputs (columns of B2).
     pub fn nu(&self) -> usize {
         self.b2.ncols()
     }
+    /// Number of measurements (rows of C2).
     pub fn ny(&self) -> usize {
         self.c2.nrows()
     }
+    /// Number of exogenous inputs (columns of D21).
     pub fn nw(&self) -> usize {
         self.d21.ncols()
     }
+    /// Number of regulated outputs (rows of D12).
     pub fn nz(&self) -> usize {
         self.d12.nrows()
     }
@@ -308,7 +333,10 @@ pub const U_NAMES: [&str; 1] = ["u"];
 /// desired model) and the rigid synthesis model.
 #[derive(Debug, Clone, PartialEq)]
 pub struct InterconnectionDesign {
+    /// Vehicle model: elastic mode, uncertainty levels, weights and desired model (docs/model.md).
     pub model: HypersonicModel,
+    /// Rigid-body model used in the interconnection (the `full` model is refused,
+    /// docs/interconnection.md §5).
     pub rigid: RigidModel,
     /// Temperature box [lower, upper] (degF).
     pub bounds: [f64; 2],
@@ -508,11 +536,14 @@ pub fn scale_states(p: &FrozenPlant, s: &DVector<f64>) -> FrozenPlant {
 /// The generalized plant of a design, scaled, with its channel names and the scaling.
 #[derive(Debug, Clone)]
 pub struct ScaledPlant {
+    /// The design the plant was built from.
     pub design: InterconnectionDesign,
     /// Vertices at the corners of the temperature box, in scaled state coordinates.
     pub plant: GeneralizedPlant,
     /// diag of S in `x = S x_s`.
     pub scaling: DVector<f64>,
+    /// Names of the (unscaled) states x, in order (docs/interconnection.md §2); the scaled state
+    /// x_s has the same order.
     pub state_names: Vec<String>,
 }
 

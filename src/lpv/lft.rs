@@ -22,6 +22,7 @@ pub struct LftForm {
     pub block_sizes: Vec<usize>,
     /// Inputs and outputs of the original system.
     pub nu: usize,
+    /// Outputs of the original system.
     pub ny: usize,
 }
 

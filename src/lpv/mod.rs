@@ -214,9 +214,13 @@ pub fn multilinear_weights(s: &[f64]) -> Vec<f64> {
 /// Which matrix of an affine system, for dependence queries and messages.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Which {
+    /// The state matrix A.
     A,
+    /// The input matrix B.
     B,
+    /// The output matrix C.
     C,
+    /// The feedthrough matrix D.
     D,
 }
 

@@ -15,17 +15,24 @@ use crate::lti::StateSpace;
 /// frequency (Hz), damping ratio.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ModalRow {
+    /// Temperature T (degF).
     pub temperature_deg_f: f64,
+    /// Natural frequency (Hz).
     pub omega_hz: f64,
+    /// Damping ratio zeta (dimensionless).
     pub zeta: f64,
 }
 
 /// r(T) = r0 + T r_t, i(T) = i0 + T i_t (rad/s and rad/s per degF).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ModalLpv {
+    /// r0: real part of the poles at T = 0 (rad/s).
     pub r0: f64,
+    /// r_T: slope of the real part in temperature (rad/s per degF).
     pub r_t: f64,
+    /// i0: imaginary part of the poles at T = 0 (rad/s).
     pub i0: f64,
+    /// i_T: slope of the imaginary part in temperature (rad/s per degF).
     pub i_t: f64,
 }
 

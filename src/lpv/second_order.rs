@@ -24,9 +24,13 @@ use crate::lti::StateSpace;
 #[derive(Debug, Clone, PartialEq)]
 #[allow(non_snake_case)]
 pub struct UnsteadyAero {
+    /// A_Q: aerodynamic state matrix (n_a x n_a).
     pub A_Q: DMatrix<f64>,
+    /// B_Q: aerodynamic states driven by the modal displacements q (n_a x n_q).
     pub B_Q: DMatrix<f64>,
+    /// C_Q: aero force per unit dynamic pressure from the aerodynamic states (n_q x n_a).
     pub C_Q: DMatrix<f64>,
+    /// D_Q: aero force per unit dynamic pressure from q directly (n_q x n_q).
     pub D_Q: DMatrix<f64>,
 }
 
@@ -34,11 +38,17 @@ pub struct UnsteadyAero {
 /// pressure qbar (psf).
 #[derive(Debug, Clone, PartialEq)]
 pub struct SecondOrderLpv {
+    /// Mass matrix M (n_q x n_q, invertible).
     pub mass: DMatrix<f64>,
+    /// Damping matrix C (n_q x n_q).
     pub damping: DMatrix<f64>,
+    /// Stiffness K_0 at theta = 0 (n_q x n_q).
     pub stiffness_0: DMatrix<f64>,
+    /// Stiffness slope K_theta: K(theta) = K_0 + theta K_theta (n_q x n_q).
     pub stiffness_theta: DMatrix<f64>,
+    /// Unsteady aerodynamics, or `None` for none.
     pub aero: Option<UnsteadyAero>,
+    /// Dynamic pressure qbar (psf) scaling the unsteady aerodynamics.
     pub qbar: f64,
 }
 

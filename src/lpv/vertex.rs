@@ -16,9 +16,13 @@ use crate::lti::StateSpace;
 /// The channel partition of a generalized plant: inputs `[w; u]`, outputs `[z; y]`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Channels {
+    /// Names of the exogenous inputs w.
     pub w: Vec<String>,
+    /// Names of the control inputs u.
     pub u: Vec<String>,
+    /// Names of the regulated outputs z.
     pub z: Vec<String>,
+    /// Names of the measurements y.
     pub y: Vec<String>,
 }
 
@@ -55,7 +59,9 @@ impl Channels {
 /// `parameters.vertices()[j]` (bit `k` of `j` selects the upper bound of parameter `k`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct VertexSystem {
+    /// The parameter box.
     pub parameters: ParameterBox,
+    /// The frozen systems, one per corner, all of equal dimensions.
     pub vertices: Vec<StateSpace>,
     /// The `[w; u] -> [z; y]` partition of a generalized plant (`None` for a controller or
     /// any other system).

@@ -11,9 +11,13 @@ pub type CMatrix = DMatrix<Complex<f64>>;
 /// [`StateSpace::new`]): A is n x n, B is n x m, C is p x n, D is p x m, all finite.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StateSpace {
+    /// State matrix A (n x n).
     pub a: DMatrix<f64>,
+    /// Input matrix B (n x m).
     pub b: DMatrix<f64>,
+    /// Output matrix C (p x n).
     pub c: DMatrix<f64>,
+    /// Feedthrough matrix D (p x m).
     pub d: DMatrix<f64>,
 }
 

@@ -12,7 +12,9 @@ use crate::error::{Error, Result};
 /// A proper SISO transfer function; `den[0] != 0`, `deg num <= deg den`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TransferFunction {
+    /// Numerator coefficients, highest power of s first.
     pub num: Vec<f64>,
+    /// Denominator coefficients, highest power of s first (`den[0] != 0`).
     pub den: Vec<f64>,
 }
 

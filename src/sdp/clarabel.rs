@@ -17,10 +17,15 @@ use crate::error::{Error, Result};
 /// Solver settings (a subset of Clarabel's).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SdpSettings {
+    /// Maximum number of interior-point iterations.
     pub max_iter: u32,
+    /// Absolute duality-gap tolerance.
     pub tol_gap_abs: f64,
+    /// Relative duality-gap tolerance.
     pub tol_gap_rel: f64,
+    /// Feasibility tolerance.
     pub tol_feas: f64,
+    /// Print Clarabel's iteration log.
     pub verbose: bool,
     /// Clarabel chordal decomposition of the PSD cones.
     pub chordal: bool,

@@ -11,7 +11,9 @@ use crate::error::{Error, Result};
 pub struct MatVar {
     /// Index of the first scalar of the block in the stacked decision vector.
     pub offset: usize,
+    /// Number of rows (for a symmetric block also the number of columns).
     pub rows: usize,
+    /// Number of columns.
     pub cols: usize,
     /// Symmetric (svec-indexed) or full (column-major).
     pub symmetric: bool,
@@ -77,7 +79,9 @@ pub(super) struct Term {
 /// An affine matrix expression `F_0 + sum_j x_j F_j`, the `F_j` kept as sparse terms.
 #[derive(Debug, Clone, PartialEq)]
 pub struct AffineMat {
+    /// Number of rows of the expression.
     pub rows: usize,
+    /// Number of columns of the expression.
     pub cols: usize,
     constant: DMatrix<f64>,
     terms: Vec<Term>,

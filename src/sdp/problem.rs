@@ -28,12 +28,19 @@ pub(super) struct Constraint {
 /// A solved SDP: the decision vector and the solver's report.
 #[derive(Debug, Clone)]
 pub struct SdpSolution {
+    /// The stacked decision vector.
     pub x: Vec<f64>,
+    /// Final solver status (Solved or AlmostSolved).
     pub status: SdpStatus,
+    /// Primal objective value c'x (minimized).
     pub objective: f64,
+    /// Dual objective value.
     pub objective_dual: f64,
+    /// Primal residual reported by Clarabel.
     pub primal_residual: f64,
+    /// Dual residual reported by Clarabel.
     pub dual_residual: f64,
+    /// Interior-point iterations.
     pub iterations: u32,
     /// Clarabel's own time (setup + iterations), seconds.
     pub solve_time_s: f64,
@@ -41,6 +48,7 @@ pub struct SdpSolution {
     pub setup_time_s: f64,
     /// Total number of scalar variables and cone rows.
     pub n_vars: usize,
+    /// Total number of cone rows.
     pub n_rows: usize,
     /// Set when this solution comes from the re-solve without equilibration: the first
     /// attempt's status and iteration count (see [`Sdp::solve`]).

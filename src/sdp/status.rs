@@ -4,16 +4,28 @@
 /// Final solver status (Clarabel's, without the unsolved/callback cases).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum SdpStatus {
+    /// Solved to the requested tolerances.
     Solved,
+    /// Solved to Clarabel's reduced tolerances only; a solution is returned (docs/synthesis.md §9).
     AlmostSolved,
+    /// Certificate of primal infeasibility found.
     PrimalInfeasible,
+    /// Certificate of dual infeasibility found.
     DualInfeasible,
+    /// Primal infeasible to reduced tolerances.
     AlmostPrimalInfeasible,
+    /// Dual infeasible to reduced tolerances.
     AlmostDualInfeasible,
+    /// Iteration limit reached (`SdpSettings::max_iter`).
     MaxIterations,
+    /// Time limit reached.
     MaxTime,
+    /// Numerical failure in the solver (triggers the re-solve without equilibration,
+    /// docs/synthesis.md §9).
     NumericalError,
+    /// The solver stopped for lack of progress.
     InsufficientProgress,
+    /// Any other Clarabel status.
     Other,
 }
 

@@ -13,13 +13,21 @@ use crate::error::{check_finite, Error, Result};
 /// An affine-in-T linear system (see the module docs).
 #[derive(Debug, Clone, PartialEq)]
 pub struct AffineLinear {
+    /// A0: state matrix at T = 0.
     pub a0: DMatrix<f64>,
+    /// A1: T-coefficient of the state matrix (per degF).
     pub a1: DMatrix<f64>,
+    /// B0: input matrix at T = 0.
     pub b0: DMatrix<f64>,
+    /// B1: T-coefficient of the input matrix (per degF).
     pub b1: DMatrix<f64>,
+    /// C0: output matrix at T = 0.
     pub c0: DMatrix<f64>,
+    /// C1: T-coefficient of the output matrix (per degF).
     pub c1: DMatrix<f64>,
+    /// D0: feedthrough at T = 0.
     pub d0: DMatrix<f64>,
+    /// D1: T-coefficient of the feedthrough (per degF).
     pub d1: DMatrix<f64>,
 }
 

@@ -35,24 +35,39 @@ use crate::sim::plant::{PhysicalPlant, H, Q, THETA, V};
 
 /// Output rows of the closed-loop system.
 pub mod out {
+    /// Row of alpha, angle of attack of the perturbed plant (rad).
     pub const ALPHA: usize = 0;
+    /// Row of alpha_des, angle of attack of the desired model (rad).
     pub const ALPHA_DESIRED: usize = 1;
+    /// Row of alpha_meas = (1 + W_c delta_mode_shape) alpha (rad), the controller's first input.
     pub const ALPHA_MEASURED: usize = 2;
+    /// Row of u, the controller output (rad; 0 with the controller disabled).
     pub const CONTROLLER_CMD: usize = 3;
+    /// Row of v = d + u, the inner-loop elevon command (rad).
     pub const ELEVON: usize = 4;
+    /// Row of q, pitch rate (rad/s).
     pub const PITCH_RATE: usize = 5;
+    /// Row of theta, pitch angle (rad).
     pub const PITCH_ANGLE: usize = 6;
+    /// Row of V, velocity (ft/s, deviation from trim).
     pub const VELOCITY: usize = 7;
+    /// Row of h, altitude (ft, deviation from trim).
     pub const ALTITUDE: usize = 8;
+    /// Number of outputs (rows).
     pub const COUNT: usize = 9;
 }
 
 /// Offsets of the state blocks.
 pub mod states {
+    /// Offset of x_r, the 5-state augmented rigid body [h, V, alpha, theta, q].
     pub const RIGID: usize = 0;
+    /// Offset of x_e, the 2-state (perturbed) elastic mode.
     pub const ELASTIC: usize = 5;
+    /// Offset of x_dr, the desired model's 5-state rigid body.
     pub const DESIRED_RIGID: usize = 7;
+    /// Offset of x_de, the 2-state desired elastic mode.
     pub const DESIRED_ELASTIC: usize = 12;
+    /// Offset of x_K, the controller states (n_K of them, to the end of the vector).
     pub const CONTROLLER: usize = 14;
 }
 
@@ -90,7 +105,9 @@ impl Scheduling {
 /// The FMU parameters that shape the loop.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LoopSettings {
+    /// Whether the controller closes the loop (`false`: u = 0, open loop).
     pub controller_enabled: bool,
+    /// Which controller drives the loop.
     pub scheduling: Scheduling,
     /// delta1 in [-1, 1], scaled by the design's damping level.
     pub delta_damping: f64,
@@ -115,9 +132,13 @@ impl Default for LoopSettings {
 /// One controller (A, B, C, D) as plain matrices.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ControllerQuad {
+    /// A_K.
     pub a: DMatrix<f64>,
+    /// B_K (from y = [alpha_meas, alpha_des]).
     pub b: DMatrix<f64>,
+    /// C_K (to u).
     pub c: DMatrix<f64>,
+    /// D_K (y -> u).
     pub d: DMatrix<f64>,
 }
 
@@ -128,7 +149,9 @@ pub struct ControllerQuad {
 pub struct ScheduledController {
     /// The controller, inputs [alpha_meas, alpha_des], output u, vertices at T_lo and T_hi.
     pub controller: VertexSystem,
+    /// T_lo, the lower temperature bound (degF).
     pub t_lo: f64,
+    /// T_hi, the upper temperature bound (degF).
     pub t_hi: f64,
 }
 

@@ -12,9 +12,13 @@ use crate::error::{check_finite, Error, Result};
 /// A_e(T) = [r -i; i r].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ModeCoefficients {
+    /// r0: real part of the elastic poles at T = 0 (rad/s).
     pub r0: f64,
+    /// r_t: slope of the real part (rad/s per degF).
     pub r_t: f64,
+    /// i0: imaginary part of the elastic poles at T = 0 (rad/s).
     pub i0: f64,
+    /// i_t: slope of the imaginary part (rad/s per degF).
     pub i_t: f64,
 }
 
@@ -31,6 +35,7 @@ pub struct PhysicalPlant {
     pub mode: ModeCoefficients,
     /// B_e (2x1) and C_e (1x2).
     pub b_e: DMatrix<f64>,
+    /// C_e (1x2), the elastic mode's contribution to alpha.
     pub c_e: DMatrix<f64>,
     /// Desired elastic mode (r, i) (constant in T).
     pub desired: (f64, f64),
@@ -47,9 +52,13 @@ pub type PlantData = PhysicalPlant;
 
 /// Indices of the rigid states in the 5-state vector.
 pub const H: usize = 0;
+/// Index of the velocity V (ft/s).
 pub const V: usize = 1;
+/// Index of the angle of attack alpha (rad).
 pub const ALPHA: usize = 2;
+/// Index of the pitch angle theta (rad).
 pub const THETA: usize = 3;
+/// Index of the pitch rate q (rad/s).
 pub const Q: usize = 4;
 
 impl PhysicalPlant {

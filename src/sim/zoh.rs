@@ -79,15 +79,22 @@ pub enum Scheme {
     /// Interpolated table of Lagrange degree `degree` with node spacing `dt` and `nodes`
     /// nodes over the extended range; `bound` is the a priori local error bound.
     Table {
+        /// Node spacing in T (degF).
         dt: f64,
+        /// Number of table nodes.
         nodes: usize,
+        /// A priori local error bound of the interpolation (docs/simulation.md §5).
         bound: f64,
+        /// Lagrange interpolation degree.
         degree: usize,
     },
     /// T does not enter the system (or the range is a point): one exponential per step size.
     Constant,
     /// A fresh exponential per step (the table would need more than `max_nodes` nodes).
-    Exact { nodes_needed: f64 },
+    Exact {
+        /// Number of nodes the table would need.
+        nodes_needed: f64,
+    },
 }
 
 struct StepTable {

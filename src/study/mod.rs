@@ -23,6 +23,7 @@ use crate::lti::{hinf_norm, modes::modes, ops, StateSpace, HINF_RTOL};
 /// vertex systems (a thin view of the file).
 #[derive(Debug, Clone)]
 pub struct ScheduledLoop {
+    /// The controller file this loop was read from.
     pub file: ControllerFile,
     /// Generalized plant, inputs [w; u], outputs [z; y], with the channel partition.
     pub plant: VertexSystem,
@@ -164,8 +165,11 @@ pub fn physical_closed_loop(
 /// One row of the per-temperature table of `analyze`.
 #[derive(Debug, Clone, Serialize)]
 pub struct ModeRow {
+    /// Temperature T (degF).
     pub temperature_deg_f: f64,
+    /// Natural frequency of the mode (Hz).
     pub frequency_hz: f64,
+    /// Damping ratio of the mode.
     pub damping: f64,
 }
 
@@ -185,6 +189,7 @@ pub struct AnalyzeOptions {
     pub temperatures: Vec<f64>,
     /// Frequency grid (rad/s) of the mu sweeps.
     pub grid: Vec<f64>,
+    /// Options of the mu sweeps (docs/analysis.md §3, §4).
     pub mu: MuSweepOptions,
 }
 
@@ -203,6 +208,7 @@ impl Default for AnalyzeOptions {
 /// The numbers of `hyperlpv analyze --json` (lists aligned with `temperatures`).
 #[derive(Debug, Clone, Serialize)]
 pub struct Analysis {
+    /// The temperatures (degF) the lists are aligned with.
     pub temperatures: Vec<f64>,
     /// Verified mu upper-bound peak over frequency, per temperature.
     pub mu_upper_peak: Vec<f64>,
@@ -219,9 +225,11 @@ pub struct Analysis {
     /// Least-damped closed-loop mode in the structural band (1-5 Hz) of the physical loop
     /// (full rigid body + elastic mode + K(T)), per temperature; NaN if none.
     pub closed_loop_mode_hz: Vec<f64>,
+    /// Damping ratio of that closed-loop mode; NaN if none.
     pub closed_loop_damping: Vec<f64>,
     /// The same for the open loop (the elastic mode itself).
     pub open_loop_mode_hz: Vec<f64>,
+    /// Damping ratio of that open-loop mode; NaN if none.
     pub open_loop_damping: Vec<f64>,
     /// Controller order.
     pub controller_order: usize,

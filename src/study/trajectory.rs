@@ -17,8 +17,11 @@ use crate::sim::{LoopSettings, ScheduledController, ZohPropagator, ZohTolerance}
 /// communication point; held constant until the next point.
 #[derive(Debug, Clone, PartialEq)]
 pub struct InputTrajectory {
+    /// Communication-point times (s).
     pub time_s: Vec<f64>,
+    /// Temperature T at each time (degF).
     pub temperature_deg_f: Vec<f64>,
+    /// Outer-loop elevon command d at each time (rad).
     pub elevon_cmd_rad: Vec<f64>,
 }
 
@@ -104,10 +107,15 @@ impl InputTrajectory {
 /// Simulated outputs at the communication points (aligned with the input times).
 #[derive(Debug, Clone, Serialize)]
 pub struct Response {
+    /// Communication-point times (s), the input times.
     pub time_s: Vec<f64>,
+    /// alpha of the plant (rad).
     pub alpha_rad: Vec<f64>,
+    /// alpha_des of the desired model (rad).
     pub alpha_desired_rad: Vec<f64>,
+    /// Controller output u (rad).
     pub controller_cmd_rad: Vec<f64>,
+    /// Inner-loop elevon command v = d + u (rad).
     pub elevon_rad: Vec<f64>,
 }
 

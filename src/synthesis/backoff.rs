@@ -18,9 +18,13 @@ use crate::sdp::{AffineMat, Sdp, SdpSolution};
 /// The change-of-variables values `(A^, B^, C^, D^)` at one vertex.
 #[derive(Debug, Clone)]
 pub struct VertexValues {
+    /// A^ (n x n), the change-of-variables counterpart of A_K (docs/synthesis.md §2).
     pub ah: DMatrix<f64>,
+    /// B^ (n x ny), the counterpart of B_K.
     pub bh: DMatrix<f64>,
+    /// C^ (nu x n), the counterpart of C_K.
     pub ch: DMatrix<f64>,
+    /// D^ (nu x ny), equal to D_K (docs/synthesis.md §6).
     pub dh: DMatrix<f64>,
 }
 
@@ -31,7 +35,9 @@ pub struct Backoff {
     pub gamma: f64,
     /// The achieved `t`.
     pub t: f64,
+    /// Lyapunov variable X, common to all vertices.
     pub x: DMatrix<f64>,
+    /// Lyapunov variable Y, common to all vertices.
     pub y: DMatrix<f64>,
     /// Per vertex, in box-corner order.
     pub vertices: Vec<VertexValues>,

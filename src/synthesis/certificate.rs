@@ -16,6 +16,7 @@ pub struct CertifyOptions {
     pub margin: f64,
     /// Largest total relative enlargement of gamma in the a-posteriori check.
     pub max_enlargement: f64,
+    /// Settings of the certificate SDP solve.
     pub sdp: SdpSettings,
 }
 
@@ -36,11 +37,14 @@ pub struct Certificate {
     pub gamma: f64,
     /// gamma returned by the SDP, before the a-posteriori enlargement.
     pub gamma_sdp: f64,
+    /// The common Lyapunov matrix P > 0 (closed-loop state coordinates: plant states, then
+    /// controller states).
     pub p: DMatrix<f64>,
     /// Smallest eigenvalue of P.
     pub min_eig_p: f64,
     /// Largest eigenvalue of the bounded-real matrix, per vertex, at `gamma`.
     pub max_eig_lmi: Vec<f64>,
+    /// Solver report of the certificate SDP.
     pub solve: SolveReport,
 }
 

@@ -7,9 +7,11 @@ use crate::error::Result;
 /// One point of the frozen-parameter verification grid.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FrozenPoint {
+    /// The frozen parameter values (degF for temperature).
     pub theta: Vec<f64>,
     /// Closed-loop H-infinity norm (w to z) at the frozen parameter.
     pub hinf: f64,
+    /// Frequency (rad/s) at which the H-infinity norm is attained.
     pub peak_frequency_rad_s: f64,
     /// Largest real part of the closed-loop poles.
     pub spectral_abscissa: f64,

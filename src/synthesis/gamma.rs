@@ -13,7 +13,9 @@ use crate::sdp::{Sdp, Sense};
 pub struct GammaMin {
     /// The synthesis LMI bound (minimum gamma); NOT a certified number.
     pub gamma_opt: f64,
+    /// The LMI form the minimization was solved in.
     pub form: LmiForm,
+    /// Solver report of the minimization.
     pub solve: SolveReport,
 }
 

@@ -142,6 +142,7 @@ pub struct SynthesisOptions {
     /// with the disk (exact gamma_opt with the pole region) instead of the projection form
     /// (which cannot carry the disk and gives the gamma_opt without it).
     pub joint_gamma: bool,
+    /// Settings of every synthesis SDP solve.
     pub sdp: SdpSettings,
 }
 
@@ -180,11 +181,21 @@ pub struct Synthesis {
     pub gamma_backoff: f64,
     /// The achieved `t` of the back-off problem.
     pub t_backoff: f64,
+    /// Lyapunov variable X common to all vertices, from the back-off solve (plant state
+    /// coordinates, i.e. the scaled synthesis coordinates for [`crate::interconnect::ScaledPlant`];
+    /// docs/synthesis.md §2).
     pub x: DMatrix<f64>,
+    /// Lyapunov variable Y common to all vertices, from the back-off solve (same coordinates as
+    /// `x`).
     pub y: DMatrix<f64>,
+    /// Condition number of M in `I - X Y = N M'`, `sqrt(s_max / s_min)` of `I - X Y`
+    /// (docs/synthesis.md §6).
     pub cond_m: f64,
+    /// Condition number of N in `I - X Y = N M'` (equal to `cond_m`, docs/synthesis.md §6).
     pub cond_n: f64,
+    /// The reconstructed vertex controllers (not yet certified).
     pub controller: LpvController,
+    /// Report of every SDP solve, in order.
     pub solves: Vec<SolveReport>,
 }
 
@@ -248,9 +259,13 @@ pub fn synthesize(
 /// Everything a certified synthesis run produced.
 #[derive(Debug, Clone)]
 pub struct CertifiedDesign {
+    /// The synthesis result (gamma_opt, X, Y, controller).
     pub synthesis: Synthesis,
+    /// The independent certificate; its `gamma` is gamma_certified (docs/synthesis.md §7).
     pub certificate: Certificate,
+    /// The vertex closed loops w -> z the certificate was computed for, in box-corner order.
     pub closed_loops: Vec<StateSpace>,
+    /// Wall-clock time of synthesis and certification (s).
     pub elapsed_s: f64,
 }
 

@@ -42,8 +42,11 @@ pub fn factor_coupling(
 /// Step 3's result: the LPV controller and the conditioning of the factors of `I - X Y`.
 #[derive(Debug, Clone)]
 pub struct Reconstruction {
+    /// The vertex controllers, interpolated multilinearly between the box corners.
     pub controller: LpvController,
+    /// Condition number of M, `sqrt(s_max / s_min)` of `I - X Y` (docs/synthesis.md §6).
     pub cond_m: f64,
+    /// Condition number of N (equal to `cond_m`).
     pub cond_n: f64,
 }
 

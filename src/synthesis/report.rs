@@ -7,14 +7,23 @@ use crate::sdp::{Sdp, SdpSolution, SdpStatus};
 /// Solver report of one SDP solve.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SolveReport {
+    /// Name of the SDP problem.
     pub problem: String,
+    /// Final solver status (Solved or AlmostSolved).
     pub status: SdpStatus,
+    /// Interior-point iterations.
     pub iterations: u32,
+    /// Primal residual reported by Clarabel.
     pub primal_residual: f64,
+    /// Dual residual reported by Clarabel.
     pub dual_residual: f64,
+    /// Clarabel's own time (setup + iterations), seconds.
     pub solve_time_s: f64,
+    /// Time to assemble the sparse problem data, seconds.
     pub setup_time_s: f64,
+    /// Total number of scalar variables.
     pub n_vars: usize,
+    /// Total number of cone rows.
     pub n_rows: usize,
     /// Set when the first attempt failed and the reported solve is the re-solve without
     /// equilibration ([`crate::sdp::Sdp::solve`]): that attempt's status and iterations.
