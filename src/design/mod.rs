@@ -4,7 +4,7 @@
 //! - [`pipeline`]: generalized plant -> synthesis and certificate -> frozen-temperature
 //!   verification ([`run_design`]);
 //! - [`export`]: the certified design as a controller file;
-//! - [`summary`]: the text summary of a run.
+//! - [`mod@summary`]: the text summary of a run.
 //!
 //! The `hyperlpv synth` and `hyperlpv fmu` commands call [`load_setup`] and [`run_design`] and
 //! print; tests and benchmarks call the same functions.

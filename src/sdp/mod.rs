@@ -22,7 +22,7 @@
 //!
 //! The solver status is surfaced: [`Sdp::solve`] returns the solution for `Solved` and
 //! `AlmostSolved` (with [`SdpStatus`] telling which, the caller decides) and an
-//! [`Error::Solver`] carrying the status, residuals and iteration count otherwise.
+//! [`Error::Solver`](crate::Error::Solver) carrying the status, residuals and iteration count otherwise.
 //!
 //! Files: [`expr`] (variables, affine expressions, LMI matrices), [`problem`] (the builder and
 //! [`Sdp::solve`]), [`clarabel`] (the solver adapter and its settings), [`status`].

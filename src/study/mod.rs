@@ -244,7 +244,7 @@ pub struct Analysis {
 pub const STRUCTURAL_BAND_HZ: (f64, f64) = (1.0, 5.0);
 
 /// Run the analysis. `progress` is called with (sweeps done, total, temperature of the sweep
-/// just finished) as the mu sweeps (run in parallel, [`parallel_sweeps`]) finish.
+/// just finished) as the mu sweeps (run in parallel, one thread per core) finish.
 pub fn analyze(
     sl: &ScheduledLoop,
     opts: &AnalyzeOptions,

@@ -73,7 +73,7 @@
 //!
 //! # Files, one per stage
 //!
-//! [`lmis`] (the LMIs above), [`gamma`] (step 1), [`backoff`] (step 2), [`reconstruct`]
+//! [`lmis`] (the LMIs above), [`gamma`] (step 1), [`backoff`] (step 2), [`mod@reconstruct`]
 //! (step 3), [`certificate`], [`frozen`] (the frozen-parameter verification grid), [`report`]
 //! (solver reports). [`synthesize`] is the sequence of the three steps; each returns a typed
 //! result ([`GammaMin`], [`Backoff`], [`Reconstruction`]).
