@@ -4,7 +4,8 @@
 use nalgebra::DVector;
 
 use crate::controller::ControllerFile;
-use crate::fmu::model::{ModelError, Resources};
+use crate::fmu::model::{state_bytes, ModelError, Phase, Resources, SetReport};
+use crate::fmu::variables::{VarType, VariableStore};
 use crate::sim::{AffineLinear, ScheduledController, ZohPropagator, ZohTolerance};
 
 use super::T_RANGE;
@@ -133,6 +134,56 @@ impl AffineCore {
         self.x.iter_mut().for_each(|v| *v = 0.0);
         self.dirty = true;
     }
+
+    /// Set values of the model's `store` (docs/fmu.md §4); a changed parameter marks the
+    /// system for a rebuild.
+    pub fn write(
+        &mut self,
+        store: &mut VariableStore,
+        ty: VarType,
+        vrs: &[u32],
+        values: &[f64],
+        phase: Phase,
+    ) -> Result<SetReport, ModelError> {
+        let report = store.set(ty, vrs, values, phase)?;
+        if report.parameters_changed {
+            self.mark_dirty();
+        }
+        Ok(report)
+    }
+
+    /// Reset the model: `store` to its start values, the state to zero.
+    pub fn reset_with(&mut self, store: &mut VariableStore) {
+        store.reset();
+        self.reset();
+    }
+
+    /// The model state: the values of `store` and the continuous state
+    /// ([`crate::fmu::model::state_bytes`]).
+    pub fn state_to_bytes(&self, store: &VariableStore) -> Vec<u8> {
+        state_bytes::encode(store.values(), self.state())
+    }
+
+    /// Check a model state against `store` and this system without applying it.
+    pub fn validate_state(&self, store: &VariableStore, bytes: &[u8]) -> Result<(), ModelError> {
+        decode_state(bytes, store, self.nx()).map(|_| ())
+    }
+
+    /// Restore a model state into `store` and this system; a changed parameter marks the
+    /// system for a rebuild. Nothing is applied when the state is refused.
+    pub fn restore_state(
+        &mut self,
+        store: &mut VariableStore,
+        bytes: &[u8],
+    ) -> Result<(), ModelError> {
+        let (values, x) = decode_state(bytes, store, self.nx())?;
+        let changed = store.replace(values).map_err(ModelError::Refused)?;
+        self.set_state(&x);
+        if changed {
+            self.mark_dirty();
+        }
+        Ok(())
+    }
 }
 
 /// The typed get/set methods of [`crate::fmu::model::FmuModel`] for a model that has
@@ -203,12 +254,12 @@ pub(crate) use typed_access_via_f64;
 
 /// Decode a model state of `values` + `x` (see [`crate::fmu::model::state_bytes`]) and check
 /// it against `store` and `nx`.
-pub fn decode_state(
+fn decode_state(
     bytes: &[u8],
-    store: &crate::fmu::variables::VariableStore,
+    store: &VariableStore,
     nx: usize,
 ) -> Result<(Vec<f64>, Vec<f64>), ModelError> {
-    let (values, x) = crate::fmu::model::state_bytes::decode(bytes).map_err(ModelError::Refused)?;
+    let (values, x) = state_bytes::decode(bytes).map_err(ModelError::Refused)?;
     if x.len() != nx || values.len() != store.vars().len() {
         return Err(ModelError::Refused(format!(
             "state dimensions {} / {} do not match {} / {}",

@@ -5,10 +5,8 @@
 
 pub mod variables;
 
-use crate::fmu::model::{
-    state_bytes, FmuModel, ModelError, ModelInfo, Phase, Resources, SetReport,
-};
-use crate::fmu::models::{decode_state, load_controller, typed_access_via_f64, AffineCore};
+use crate::fmu::model::{FmuModel, ModelError, ModelInfo, Phase, Resources, SetReport};
+use crate::fmu::models::{load_controller, typed_access_via_f64, AffineCore};
 use crate::fmu::variables::{Causality, VarType, VariableStore};
 use crate::sim::closed_loop::{closed_loop, out, states};
 use crate::sim::{LoopSettings, PhysicalPlant, ScheduledController, Scheduling};
@@ -159,11 +157,7 @@ impl ClosedLoopModel {
         values: &[f64],
         phase: Phase,
     ) -> Result<SetReport, ModelError> {
-        let report = self.store.set(ty, vrs, values, phase)?;
-        if report.parameters_changed {
-            self.core.mark_dirty();
-        }
-        Ok(report)
+        self.core.write(&mut self.store, ty, vrs, values, phase)
     }
 }
 
@@ -186,25 +180,18 @@ impl FmuModel for ClosedLoopModel {
     }
 
     fn reset(&mut self) {
-        self.store.reset();
-        self.core.reset();
+        self.core.reset_with(&mut self.store);
     }
 
     fn state_to_bytes(&self) -> Vec<u8> {
-        state_bytes::encode(self.store.values(), self.core.state())
+        self.core.state_to_bytes(&self.store)
     }
 
     fn validate_state(&self, bytes: &[u8]) -> Result<(), ModelError> {
-        decode_state(bytes, &self.store, self.core.nx()).map(|_| ())
+        self.core.validate_state(&self.store, bytes)
     }
 
     fn restore_state(&mut self, bytes: &[u8]) -> Result<(), ModelError> {
-        let (values, x) = decode_state(bytes, &self.store, self.core.nx())?;
-        let changed = self.store.replace(values).map_err(ModelError::Refused)?;
-        self.core.set_state(&x);
-        if changed {
-            self.core.mark_dirty();
-        }
-        Ok(())
+        self.core.restore_state(&mut self.store, bytes)
     }
 }
