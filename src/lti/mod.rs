@@ -1,12 +1,14 @@
 //! Linear time-invariant toolkit over nalgebra.
 
 pub mod balance;
+pub mod bounded_real;
 pub mod expm;
 pub mod hinf;
 pub mod linalg;
 pub mod lyap;
 pub mod modes;
 pub mod ops;
+pub mod rounding;
 pub mod ss;
 pub mod tf;
 

@@ -5,6 +5,7 @@ use nalgebra::DMatrix;
 
 use super::report::SolveReport;
 use crate::error::{Error, Result};
+use crate::lti::bounded_real::bounded_real_matrix;
 use crate::lti::linalg::{eig_range, sym};
 use crate::lti::StateSpace;
 use crate::sdp::{AffineMat, Lmi, Sdp, SdpSettings, Sense};
@@ -46,30 +47,6 @@ pub struct Certificate {
     pub max_eig_lmi: Vec<f64>,
     /// Solver report of the certificate SDP.
     pub solve: SolveReport,
-}
-
-/// The bounded-real matrix of `sys` at `(P, gamma)`:
-/// `[A'P + PA, PB, C'; B'P, -gamma I, D'; C, D, -gamma I]`.
-pub fn bounded_real_matrix(sys: &StateSpace, p: &DMatrix<f64>, gamma: f64) -> DMatrix<f64> {
-    let (n, m, q) = (sys.nx(), sys.nu(), sys.ny());
-    let mut f = DMatrix::zeros(n + m + q, n + m + q);
-    let pa = p * &sys.a;
-    f.view_mut((0, 0), (n, n))
-        .copy_from(&(&pa + pa.transpose()));
-    let pb = p * &sys.b;
-    f.view_mut((0, n), (n, m)).copy_from(&pb);
-    f.view_mut((n, 0), (m, n)).copy_from(&pb.transpose());
-    f.view_mut((0, n + m), (n, q)).copy_from(&sys.c.transpose());
-    f.view_mut((n + m, 0), (q, n)).copy_from(&sys.c);
-    f.view_mut((n, n + m), (m, q)).copy_from(&sys.d.transpose());
-    f.view_mut((n + m, n), (q, m)).copy_from(&sys.d);
-    for i in 0..m {
-        f[(n + i, n + i)] = -gamma;
-    }
-    for i in 0..q {
-        f[(n + m + i, n + m + i)] = -gamma;
-    }
-    f
 }
 
 /// Minimum gamma of the bounded-real LMI with one `P` for all `systems`, checked a posteriori

@@ -97,8 +97,9 @@ pub mod lmis;
 pub mod reconstruct;
 pub mod report;
 
+pub use crate::lti::bounded_real::bounded_real_matrix;
 pub use backoff::{Backoff, VertexValues};
-pub use certificate::{bounded_real_matrix, certify, Certificate, CertifyOptions};
+pub use certificate::{certify, Certificate, CertifyOptions};
 pub use frozen::{frozen_grid, FrozenPoint};
 pub use gamma::{minimize_gamma, GammaMin};
 pub use lmis::LmiForm;
