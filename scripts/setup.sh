@@ -24,6 +24,19 @@ if [ ! -x .venv/bin/python ] || ! cmp -s requirements.txt .venv/.requirements.tx
     .venv/bin/pip install -q --upgrade pip
     .venv/bin/pip install -q -r requirements.txt
     cp requirements.txt .venv/.requirements.txt
+    rm -f .venv/.campaign.sha256
+fi
+
+# The campaign package and its console script .venv/bin/hyperlpv-campaign (docs/campaign.md):
+# a regular (not editable) install, so a venv shared by several trees runs what was
+# installed; re-installed when its sources change. Dependencies come pinned from
+# requirements.txt above (--no-deps), the build from the venv's setuptools + wheel.
+campaign_hash=$(find python -name '*.py' -o -name pyproject.toml | LC_ALL=C sort | xargs sha256sum | sha256sum)
+if [ ! -x .venv/bin/hyperlpv-campaign ] || [ "$campaign_hash" != "$(cat .venv/.campaign.sha256 2>/dev/null)" ]; then
+    echo "setup: installing python/ (hyperlpv-campaign) into .venv"
+    .venv/bin/pip install -q --no-deps --no-build-isolation ./python
+    rm -rf python/build python/*.egg-info
+    echo "$campaign_hash" > .venv/.campaign.sha256
 fi
 
 # fmi-sim, the second, independent FMI host of tests/test_fmi_sim.py (pinned version, its own

@@ -10,18 +10,22 @@ from .config import PARAMETERS, Campaign
 
 
 def draw(campaign: Campaign, samples: int) -> np.ndarray:
-    """(samples, len(PARAMETERS)) parameters: numpy's PCG64 seeded with the campaign seed,
-    one column after the other in PARAMETERS order (uniform draws; fixed columns use no
-    draws)."""
+    """(samples, len(PARAMETERS)) parameters. numpy's PCG64 seeded with the campaign seed
+    draws a (samples, m) matrix of U[0, 1) row by row, m the number of uniform parameters (in
+    PARAMETERS order); column j becomes low + (high - low) u. Row i uses the i-th m draws
+    only, so the first N samples are the same for any sample count >= N. Fixed parameters
+    use no draws."""
+    uniform = [n for n in PARAMETERS if campaign.distributions[n].kind == "uniform"]
     rng = np.random.Generator(np.random.PCG64(campaign.seed))
-    cols = []
-    for name in PARAMETERS:
+    u = rng.random((samples, len(uniform)))
+    out = np.empty((samples, len(PARAMETERS)))
+    for j, name in enumerate(PARAMETERS):
         d = campaign.distributions[name]
         if d.kind == "uniform":
-            cols.append(rng.uniform(d.low, d.high, samples))
+            out[:, j] = d.low + (d.high - d.low) * u[:, uniform.index(name)]
         else:
-            cols.append(np.full(samples, d.low))
-    return np.column_stack(cols)
+            out[:, j] = d.low
+    return out
 
 
 def nominal(campaign: Campaign) -> np.ndarray:
