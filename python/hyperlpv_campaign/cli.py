@@ -44,12 +44,11 @@ def _parser() -> argparse.ArgumentParser:
 def _client(args):
     if args.serial:
         return None, None, "serial (this process, no Dask)"
-    from distributed import Client, LocalCluster
+    from distributed import Client
     if args.scheduler:
         return Client(args.scheduler, timeout="30s"), None, args.scheduler
     n = args.workers or os.cpu_count() or 1
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                           dashboard_address=None)
+    cluster = runner.local_cluster(n)
     return Client(cluster), cluster, f"LocalCluster({n} workers)"
 
 

@@ -120,7 +120,10 @@ class LoadedFmu:
         if not lib.is_file():
             raise FmuError(f"the FMU has no linux64 binary ({lib.name})")
         try:
-            self.dll = ctypes.CDLL(str(lib))
+            # PyDLL keeps the GIL across each call: the calls last microseconds, and releasing
+            # and re-acquiring the GIL three times a step stalls on the Dask worker's other
+            # threads (measured: several times slower per sample in a worker than serially).
+            self.dll = ctypes.PyDLL(str(lib))
         except OSError as e:
             raise FmuError(f"cannot load the FMU's library {lib.name}: {e}") from e
         d = self.dll

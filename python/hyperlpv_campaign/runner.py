@@ -93,6 +93,19 @@ class FmuCachePlugin(_plugin_base()):
             self.cache.close()
 
 
+def local_cluster(workers: int):
+    """A LocalCluster of `workers` single-threaded worker processes, without the dashboard
+    and without the workers' statistical profiler: the profiler samples every thread's stack
+    every 10 ms under the GIL, which measured about +70% CPU per sample on this stepping
+    loop (docs/campaign.md §9). Workers of an existing cluster are configured by whoever
+    starts them (DASK_DISTRIBUTED__WORKER__PROFILE__ENABLED=False)."""
+    import dask
+    from distributed import LocalCluster
+    with dask.config.set({"distributed.worker.profile.enabled": False}):
+        return LocalCluster(n_workers=workers, threads_per_worker=1, processes=True,
+                            dashboard_address=None)
+
+
 def batches(n: int, batch_size: int):
     """Index ranges [start, stop) of the batches."""
     return [(s, min(n, s + batch_size)) for s in range(0, n, batch_size)]
