@@ -5,13 +5,16 @@ at 10 ms and 1 ms communication steps, with where the time goes.
     OPENBLAS_NUM_THREADS=1 .venv/bin/python benches/campaign_bench.py \
         [--samples 10000] [--samples-1ms 1000] [--fmu target/fmu/HypersonicLPV.fmu]
 
+The campaign runs its C stepping loop (python/hyperlpv_campaign/_batch.c); the split also
+times the Python stepping loop (`native=False`) for comparison.
+
 Time split (per sample, one process):
 - FMU stepping: the stepping loop's time minus the Python + ctypes cost, estimated by the same
   loop with each FMU call replaced by fmi2GetReal of zero variables (an FMI call that does no
   work beyond its entry checks; so the estimate of Python + ctypes is slightly high and the
   FMU's share slightly low);
-- Python overhead: that estimate plus the per-sample work outside the loop (inputs, reset,
-  initialization, metrics);
+- Python overhead: with the Python loop, that estimate; with the C loop, what remains of the
+  per-sample time after the FMU stepping (inputs, reset, initialization, metrics, ctypes);
 - Dask overhead: workers x wall - sum of the task compute times (scheduling, transfers, idle
   tails), plus the cluster's start and stop, reported apart.
 The machine is shared: `uptime` is recorded before and after each measurement; ratios measured
@@ -61,22 +64,27 @@ def parameters(n: int, seed: int = 1) -> np.ndarray:
 
 
 def split(fmu_bytes, scenario, p, reps=20) -> dict:
-    """Per-sample time split in one process (see the module doc)."""
+    """Per-sample time split in one process (see the module doc), in CPU seconds of this
+    process (time.process_time), which the machine's load inflates far less than wall time."""
     cache = FmuCache()
     fmu = cache.get(fmu_sha256(fmu_bytes), fmu_bytes)
     d = scenario.elevon_cmd()
     f, c = fmu.f, fmu.component
     n = scenario.n_steps
     h = scenario.step_s
-    t_full = t_loop = t_null = 0.0
+    t_full = t_py = t_loop = t_null = 0.0
+    assert fmu.native, "the C stepping loop is not built (pip install ./python)"
     y = (ctypes.c_double * 4)()
     u = (ctypes.c_double * 2)()
-    for i in range(reps):
+    for i in range(min(reps, len(p))):
         q = p[i]
         inputs = scenario.inputs(q[3], q[4], d)
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         runner.run_batch(fmu_bytes, fmu_sha256(fmu_bytes), scenario, [0], q[None, :], cache)
-        t_full += time.perf_counter() - t0
+        t_full += time.process_time() - t0
+        t0 = time.process_time()
+        fmu.simulate(q[:3], inputs, native=False)
+        t_py += time.process_time() - t0
         # the bare stepping loop (inputs, step, outputs)
         f["fmi2Reset"](c)
         f["fmi2SetupExperiment"](c, 0, 0.0, 0.0, 1, n * h)
@@ -85,27 +93,30 @@ def split(fmu_bytes, scenario, p, reps=20) -> dict:
         temps, cmds = inputs.temperature.tolist(), inputs.elevon_cmd.tolist()
         sr, ds, gr, vin, vout = f["fmi2SetReal"], f["fmi2DoStep"], f["fmi2GetReal"], \
             fmu._vr_in, fmu._vr_out
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         for k in range(n):
             u[0] = temps[k]
             u[1] = cmds[k]
             sr(c, vin, 2, u)
             ds(c, k * h, h, 1)
             gr(c, vout, 4, y)
-        t_loop += time.perf_counter() - t0
-        t0 = time.perf_counter()
+        t_loop += time.process_time() - t0
+        t0 = time.process_time()
         for k in range(n):
             u[0] = temps[k]
             u[1] = cmds[k]
             gr(c, vin, 0, u)
             gr(c, vin, 0, u)
             gr(c, vout, 0, y)
-        t_null += time.perf_counter() - t0
+        t_null += time.process_time() - t0
     cache.close()
-    full, loop, null = t_full / reps, t_loop / reps, t_null / reps
-    return {"per_sample_s": full, "fmu_stepping_s": loop - null,
-            "python_ctypes_s": null + (full - loop), "stepping_loop_s": loop,
-            "null_call_loop_s": null}
+    reps = min(reps, len(p))
+    full, py, loop, null = t_full / reps, t_py / reps, t_loop / reps, t_null / reps
+    return {"per_sample_c_loop_s": full, "per_sample_python_loop_s": py,
+            "fmu_stepping_s": loop - null, "python_loop_ctypes_overhead_s": null,
+            "c_loop_other_python_s": full - (loop - null),
+            "python_stepping_loop_s": loop, "null_call_loop_s": null,
+            "uptime": uptime()}
 
 
 def serial(fmu_bytes, scenario, p) -> dict:
@@ -188,11 +199,18 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--samples", type=int, default=10000)
     ap.add_argument("--samples-1ms", type=int, default=1000)
+    ap.add_argument("--split-only", action="store_true",
+                    help="only the per-sample time split (no serial/cluster runs)")
     ap.add_argument("--fmu", default=str(ROOT / "target" / "fmu" / "HypersonicLPV.fmu"))
     ap.add_argument("--out", default=str(ROOT / "target" / "bench" / "campaign_bench.json"))
     a = ap.parse_args()
     fmu_bytes = Path(a.fmu).read_bytes()
     log = lambda m: print(m, flush=True)  # noqa: E731
+    if a.split_only:
+        for step in (0.01, 0.001):
+            sc = Scenario(step, round(10.0 / step), "step", 0.1, 0.0, 0.0)
+            log(f"[h = {step}] split per sample (CPU s): {split(fmu_bytes, sc, parameters(20))}")
+        return
     res = {"cpu_count": os.cpu_count(), "python": sys.version.split()[0],
            "cases": [case(fmu_bytes, 0.01, a.samples, log),
                      case(fmu_bytes, 0.001, a.samples_1ms, log)]}

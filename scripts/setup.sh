@@ -31,7 +31,7 @@ fi
 # a regular (not editable) install, so a venv shared by several trees runs what was
 # installed; re-installed when its sources change. Dependencies come pinned from
 # requirements.txt above (--no-deps), the build from the venv's setuptools + wheel.
-campaign_hash=$(find python -name '*.py' -o -name pyproject.toml | LC_ALL=C sort | xargs sha256sum | sha256sum)
+campaign_hash=$(find python -name '*.py' -o -name '*.c' -o -name pyproject.toml | LC_ALL=C sort | xargs sha256sum | sha256sum)
 if [ ! -x .venv/bin/hyperlpv-campaign ] || [ "$campaign_hash" != "$(cat .venv/.campaign.sha256 2>/dev/null)" ]; then
     echo "setup: installing python/ (hyperlpv-campaign) into .venv"
     .venv/bin/pip install -q --no-deps --no-build-isolation ./python

@@ -207,8 +207,9 @@ def test_bound_comparison_logic():
 
 
 def test_ctypes_batch_path_matches_fmpy(fmu_path, tmp_path):
-    """The ctypes stepping loop against FMPy's FMU2Slave wrappers (a second host of the same
-    FMU): the same outputs bit for bit, and the metrics recomputed by hand."""
+    """The C stepping loop and the Python ctypes loop against FMPy's FMU2Slave wrappers (a
+    second host of the same FMU): the same outputs bit for bit, and the metrics recomputed by
+    hand."""
     from fmpy import extract, read_model_description
     from fmpy.fmi2 import FMU2Slave
     camp = config.load(_write(tmp_path, fmu_path, step=0.01))
@@ -216,11 +217,15 @@ def test_ctypes_batch_path_matches_fmpy(fmu_path, tmp_path):
     inputs = camp.scenario.inputs(p[3], p[4])
     data = fmu_path.read_bytes()
     cache = FmuCache(str(tmp_path / "cache"))
-    ours = cache.get(fmu_sha256(data), data).simulate(p[:3], inputs)
+    loaded = cache.get(fmu_sha256(data), data)
+    assert loaded.native, "the C stepping loop was not built by the package install"
+    ours = loaded.simulate(p[:3], inputs)  # the C loop
     again = cache.get(fmu_sha256(data), data).simulate(p[:3], inputs)  # after fmi2Reset
+    python_loop = loaded.simulate(p[:3], inputs, native=False)
     assert cache.loads == 1
     cache.close()
     assert np.array_equal(ours, again)
+    assert np.array_equal(ours, python_loop)
 
     md = read_model_description(str(fmu_path))
     vr = {v.name: v.valueReference for v in md.modelVariables}

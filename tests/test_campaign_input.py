@@ -112,4 +112,17 @@ def test_a_refused_sample_is_a_failed_row_and_the_run_goes_on(tmp_path, fmu_path
     s = json.loads((out / "summary.json").read_text())
     assert s["failed"] == sum(leaves) and s["samples"] == 30
     assert "fmi2Discard" in s["failed_examples"][0]["message"]
+    # the Python stepping loop refuses the same samples with the same message
+    from hyperlpv_campaign.fmu import FmuCache, SampleRefused, fmu_sha256
+    data = fmu_path.read_bytes()
+    cache = FmuCache(str(tmp_path / "cache"))
+    fmu = cache.get(fmu_sha256(data), data)
+    bad = next(r for r in rows if r["status"] == "failed")
+    inputs = camp.scenario.inputs(bad["temperature_start_degF"],
+                                  bad["temperature_rate_degF_per_s"])
+    deltas = [bad[k] for k in config.DELTAS]
+    with pytest.raises(SampleRefused) as e:
+        fmu.simulate(deltas, inputs, native=False)
+    assert str(e.value) == bad["message"]
+    cache.close()
     assert Path(out / "results.csv").exists()

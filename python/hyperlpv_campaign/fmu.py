@@ -111,6 +111,21 @@ def check_fmu_bytes(data: bytes, where: str) -> None:
         raise FmuError(f"{where}: not an FMU (not a zip file: {e})") from e
 
 
+def native_loop():
+    """The C stepping loop (`_batch.c`, built by the package install) as a ctypes function,
+    or None when it was not built (then the Python loop runs; same results)."""
+    import importlib.util
+    spec = importlib.util.find_spec("hyperlpv_campaign._batch")
+    if spec is None or not spec.origin:
+        return None
+    fn = ctypes.CDLL(spec.origin).hyperlpv_campaign_run
+    fn.argtypes = [c_void_p, c_void_p, c_void_p, c_void_p, POINTER(c_uint), POINTER(c_uint),
+                   c_size_t, POINTER(c_double), POINTER(c_double), c_size_t, c_double,
+                   POINTER(c_double), POINTER(c_int), POINTER(c_int)]
+    fn.restype = ctypes.c_long
+    return fn
+
+
 class LoadedFmu:
     """One loaded library and one instance of the closed-loop FMU (one thread uses it)."""
 
@@ -164,6 +179,14 @@ class LoadedFmu:
         self._vr_out = (c_uint * len(OUTPUTS))(*(vr[n] for n in OUTPUTS))
         self._vr_deltas = (c_uint * 3)(*(vr[n] for n in DELTAS))
         self._fresh = True
+        self._native = native_loop()
+        self._fn_ptrs = [ctypes.cast(self.f[n], c_void_p)
+                         for n in ("fmi2SetReal", "fmi2DoStep", "fmi2GetReal")]
+
+    @property
+    def native(self) -> bool:
+        """Whether the C stepping loop is available."""
+        return self._native is not None
 
     def _log(self, _env, _name, status, category, _fmt, message):
         text = (message or b"").decode("utf-8", "replace")
@@ -175,10 +198,11 @@ class LoadedFmu:
             msg = " | ".join(self.messages) or "(no message logged)"
             raise SampleRefused(f"{what} returned {STATUS_NAMES.get(status, status)}: {msg}")
 
-    def simulate(self, deltas, inputs: SampleInputs) -> np.ndarray:
+    def simulate(self, deltas, inputs: SampleInputs, native: bool | None = None) -> np.ndarray:
         """Run one sample from t = 0; returns the outputs (n_steps, len(OUTPUTS)) at the
         communication points t_1..t_n (inputs held over each step, docs/fmu.md §4).
-        SampleRefused when the FMU returns anything but fmi2OK."""
+        SampleRefused when the FMU returns anything but fmi2OK. The stepping loop runs in C
+        when available (`native` None or True), else in Python (`native=False`)."""
         f, c = self.f, self.component
         self.messages.clear()
         if not self._fresh:
@@ -192,6 +216,10 @@ class LoadedFmu:
         self._check(f["fmi2SetReal"](c, self._vr_deltas, 3, dv), "fmi2SetReal(deltas)")
         self._check(f["fmi2ExitInitializationMode"](c), "fmi2ExitInitializationMode")
         out = np.empty((n, len(OUTPUTS)))
+        if native is None:
+            native = self._native is not None
+        if native:
+            return self._simulate_native(inputs, out)
         u = (c_double * 2)()
         y = (c_double * len(OUTPUTS))()
         y_np = np.frombuffer(y, dtype=np.float64)
@@ -211,6 +239,25 @@ class LoadedFmu:
             if s != 0:
                 self._check(s, f"fmi2GetReal at t = {(k + 1) * h:.6g} s")
             out[k] = y_np
+        return out
+
+    def _simulate_native(self, inputs: SampleInputs, out: np.ndarray) -> np.ndarray:
+        if self._native is None:
+            raise FmuError("the C stepping loop (_batch) is not built")
+        dp = POINTER(c_double)
+        temps = np.ascontiguousarray(inputs.temperature, dtype=np.float64)
+        cmds = np.ascontiguousarray(inputs.elevon_cmd, dtype=np.float64)
+        which, status = c_int(-1), c_int(0)
+        k = self._native(self.component, *self._fn_ptrs, self._vr_in, self._vr_out,
+                         len(OUTPUTS), temps.ctypes.data_as(dp), cmds.ctypes.data_as(dp),
+                         len(temps), inputs.step_s, out.ctypes.data_as(dp),
+                         ctypes.byref(which), ctypes.byref(status))
+        if k >= 0:
+            h = inputs.step_s
+            what = (f"fmi2SetReal(inputs) at t = {k * h:.6g} s",
+                    f"fmi2DoStep at t = {k * h:.6g} s",
+                    f"fmi2GetReal at t = {(k + 1) * h:.6g} s")[which.value]
+            self._check(status.value, what)
         return out
 
     def close(self) -> None:

@@ -1,0 +1,7 @@
+"""Builds the C stepping loop `hyperlpv_campaign/_batch.c` as a plain shared library inside
+the package (loaded with ctypes; docs/campaign.md §4). Metadata is in pyproject.toml."""
+
+from setuptools import Extension, setup
+
+setup(ext_modules=[Extension("hyperlpv_campaign._batch", ["hyperlpv_campaign/_batch.c"],
+                             extra_compile_args=["-O2"])])
