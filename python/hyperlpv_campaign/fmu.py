@@ -1,9 +1,11 @@
 """The closed-loop FMU driven through its FMI 2.0 C functions with ctypes (docs/campaign.md §4).
 
 FMPy unpacks the FMU and reads its modelDescription (value references and ranges come from
-there, the FMU's single source of truth, docs/fmu.md §2); the stepping loop calls the C
-functions directly through ctypes with preallocated arrays, which avoids the per-call
-checks and conversions of FMPy's FMU2Slave wrappers (measured in benches/campaign_bench.py).
+there, the FMU's single source of truth, docs/fmu.md §2); the stepping loop runs in C
+(`_batch.c`, given the FMU's function pointers) or, when that was not built, in Python calling
+the C functions through ctypes with preallocated arrays; both avoid the per-call checks and
+conversions of FMPy's FMU2Slave wrappers and give the same bits (benches/campaign_bench.py
+measures both).
 
 An `FmuCache` holds, per FMU content hash and per thread, one loaded library and one
 instance, reused across samples with fmi2Reset; a Dask worker owns one cache (a worker
