@@ -67,7 +67,8 @@ def split(fmu_bytes, scenario, p, reps=20) -> dict:
     """Per-sample time split in one process (see the module doc), in CPU seconds of this
     process (time.process_time), which the machine's load inflates far less than wall time."""
     cache = FmuCache()
-    fmu = cache.get(fmu_sha256(fmu_bytes), fmu_bytes)
+    digest = fmu_sha256(fmu_bytes)  # once: hashing 2.8 MB costs milliseconds
+    fmu = cache.get(digest, fmu_bytes)
     d = scenario.elevon_cmd()
     f, c = fmu.f, fmu.component
     n = scenario.n_steps
@@ -80,7 +81,7 @@ def split(fmu_bytes, scenario, p, reps=20) -> dict:
         q = p[i]
         inputs = scenario.inputs(q[3], q[4], d)
         t0 = time.process_time()
-        runner.run_batch(fmu_bytes, fmu_sha256(fmu_bytes), scenario, [0], q[None, :], cache)
+        runner.run_batch(fmu_bytes, digest, scenario, [0], q[None, :], cache)
         t_full += time.process_time() - t0
         t0 = time.process_time()
         fmu.simulate(q[:3], inputs, native=False)
