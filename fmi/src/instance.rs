@@ -3,19 +3,23 @@
 //! belong to the model ([`hyperlpv::fmu::FmuModel`]), chosen at instantiation by the GUID
 //! from the registry [`hyperlpv::fmu::models::MODELS`].
 //!
-//! Semantics fixed by docs/fmu.md §4 where the standard leaves room:
+//! The same instance serves both FMI versions ([`Version`]): the version decides only the
+//! state table, the names in messages and (in the boundary) the C types.
+//!
+//! Semantics fixed by docs/fmu.md §4 where the standard leaves room (FMI 2 names below;
+//! FMI 3 the same with its names, see [`crate::fsm`] for its Error state):
 //! - a call in a state where the standard does not allow it, a NULL pointer or an unknown
-//!   value reference returns fmi2Error, logs the call, the state and the reason, and changes
+//!   value reference returns Error, logs the call, the state and the reason, and changes
 //!   nothing (the instance stays in its state): the request is refused before anything is done;
 //! - a FAILURE of the computation itself (the model cannot be built, a step map or the state
-//!   becomes non-finite, e.g. for a step size of 1e300) returns fmi2Error, is logged, and puts
+//!   becomes non-finite, e.g. for a step size of 1e300) returns Error, is logged, and puts
 //!   the instance into the standard's Error state (section 4.2.4), where only fmi2Get*, the
 //!   FMU-state functions, fmi2SetDebugLogging, fmi2Reset and fmi2FreeInstance are accepted;
 //!   fmi2Reset or fmi2SetFMUstate of a state saved earlier recovers;
-//! - a value outside [min, max] or non-finite returns fmi2Discard, is logged with the variable
+//! - a value outside [min, max] or non-finite returns Discard, is logged with the variable
 //!   and the value, and is not applied (the other values of the same call are);
 //! - fmi2DoStep accepts a currentCommunicationPoint within 1e-9 max(1, |t|) of the FMU's time
-//!   and adopts the host's value; anything else is fmi2Error.
+//!   and adopts the host's value; anything else is Error.
 
 use std::path::Path;
 
@@ -24,16 +28,17 @@ use hyperlpv::fmu::model::SetReport;
 use hyperlpv::fmu::models::{by_guid, MODELS};
 use hyperlpv::fmu::{FmuModel, ModelError, ModelInfo, Phase, Resources, CONTROLLER_FILE};
 
-use crate::fsm::{allowed, phase, Call, State};
+use crate::fsm::{allowed, phase, Call, State, Version};
 use crate::log::{Category, Logger, LOG_CATEGORIES};
 use crate::snapshot::Snapshot;
-use crate::types::fmi2Status::{self, *};
+use crate::status::Status::{self, *};
 
 /// Relative tolerance on the communication point.
 pub const TIME_TOLERANCE: f64 = 1e-9;
 
 /// An FMU instance.
 pub struct Instance {
+    version: Version,
     model: Box<dyn FmuModel>,
     guid: String,
     logger: Logger,
@@ -53,6 +58,7 @@ impl Instance {
     /// whose GUID matches and instantiate it. Errors are returned as text for the boundary to
     /// log.
     pub fn new(
+        version: Version,
         fmu_guid: &str,
         resource_dir: &Path,
         logger: Logger,
@@ -92,6 +98,7 @@ impl Instance {
             Err(e) => return Err((logger, e.message().to_string())),
         };
         Ok(Instance {
+            version,
             model,
             guid: fmu_guid.to_string(),
             logger,
@@ -120,6 +127,21 @@ impl Instance {
         self.model.info()
     }
 
+    /// The FMI version this instance speaks.
+    pub fn version(&self) -> Version {
+        self.version
+    }
+
+    /// The C name of an operation in this instance's version (`DoStep` -> `fmi2DoStep`).
+    pub fn call_name(&self, op: &str) -> String {
+        self.version.call_name(op)
+    }
+
+    /// Name of the current state, in the words of this instance's standard.
+    pub fn state_name(&self) -> &'static str {
+        self.state.name(self.version)
+    }
+
     /// Current state of the state machine.
     pub fn state(&self) -> State {
         self.state
@@ -127,7 +149,7 @@ impl Instance {
 
     /// Log at `status` (status messages always go to the host's logger; `logCalls` only
     /// with debug logging on).
-    pub fn log(&self, status: fmi2Status, message: &str) {
+    pub fn log(&self, status: Status, message: &str) {
         let cat = Category::of(status);
         if cat == Category::Calls && !(self.logging_on && self.categories[cat.index()]) {
             return;
@@ -136,42 +158,62 @@ impl Instance {
     }
 
     /// Log a refusal and return `status`.
-    pub fn refuse(&self, status: fmi2Status, call: &str, reason: &str) -> fmi2Status {
+    pub fn refuse(&self, status: Status, call: &str, reason: &str) -> Status {
         self.log(
             status,
-            &format!("{call}: {reason} (state {})", self.state.name()),
+            &format!("{call}: {reason} (state {})", self.state_name()),
         );
         status
     }
 
     /// A failure of the computation (not a refused request): log it and enter the Error state.
-    fn fail(&mut self, call: &str, reason: &str) -> fmi2Status {
+    fn fail(&mut self, call: &str, reason: &str) -> Status {
         let status = self.refuse(
-            fmi2Error,
+            Error,
             call,
-            &format!("{reason}; the instance enters the Error state (fmi2Reset or fmi2SetFMUstate recovers)"),
+            &format!(
+                "{reason}; the instance enters the Error state ({} or {} recovers)",
+                self.call_name("Reset"),
+                self.call_name(match self.version {
+                    Version::Fmi2 => "SetFMUstate",
+                    Version::Fmi3 => "SetFMUState",
+                })
+            ),
         );
         self.state = State::Error;
         status
     }
 
     /// A model error: a refusal changes nothing, a failure enters the Error state.
-    fn model_error(&mut self, call: &str, e: ModelError) -> fmi2Status {
+    fn model_error(&mut self, call: &str, e: ModelError) -> Status {
         match e {
-            ModelError::Refused(m) => self.refuse(fmi2Error, call, &m),
+            ModelError::Refused(m) => self.refuse(Error, call, &m),
             ModelError::Failed(m) => self.fail(call, &m),
         }
     }
 
-    /// Check that `call` is allowed now; log and return fmi2Error if not.
-    pub fn check(&self, call: Call, name: &str) -> Result<(), fmi2Status> {
-        if self.logging_on && self.categories[Category::Calls.index()] {
-            self.log(fmi2OK, &format!("{name} (state {})", self.state.name()));
-        }
-        if allowed(call, self.state) {
+    /// Check that `call` is allowed now; log and return Error if not. (The call trace of
+    /// `logCalls` is written by the boundary once the call has succeeded, see
+    /// [`Instance::trace`]: a refused call logs only its error.)
+    pub fn check(&self, call: Call, name: &str) -> Result<(), Status> {
+        if allowed(self.version, call, self.state) {
             Ok(())
         } else {
-            Err(self.refuse(fmi2Error, name, "not allowed in this state"))
+            Err(self.refuse(Error, name, "not allowed in this state"))
+        }
+    }
+
+    /// The `logCalls` trace of a call that returned OK, with the state it was called in
+    /// and the state it left (nothing unless debug logging and `logCalls` are on).
+    pub fn trace(&self, name: &str, before: State) {
+        if self.logging_on && self.categories[Category::Calls.index()] {
+            let (b, a) = (before.name(self.version), self.state_name());
+            let text = if before == self.state {
+                format!("{name} (state {b})")
+            } else {
+                format!("{name} (state {b} -> {a})")
+            };
+            self.log(OK, &text);
         }
     }
 
@@ -179,27 +221,22 @@ impl Instance {
     pub fn set_fatal(&mut self, call: &str, what: &str) {
         self.state = State::Fatal;
         self.log(
-            fmi2Fatal,
+            Fatal,
             &format!("{call}: internal failure: {what}; the instance is unusable"),
         );
     }
 
     /// fmi2SetDebugLogging.
-    pub fn set_debug_logging(&mut self, on: bool, categories: &[String]) -> fmi2Status {
-        if let Err(s) = self.check(Call::SetDebugLogging, "fmi2SetDebugLogging") {
+    pub fn set_debug_logging(&mut self, on: bool, categories: &[String]) -> Status {
+        let call = self.call_name("SetDebugLogging");
+        if let Err(s) = self.check(Call::SetDebugLogging, &call) {
             return s;
         }
         let mut idx = Vec::new();
         for c in categories {
             match LOG_CATEGORIES.iter().position(|(n, _)| n == c) {
                 Some(k) => idx.push(k),
-                None => {
-                    return self.refuse(
-                        fmi2Error,
-                        "fmi2SetDebugLogging",
-                        &format!("unknown log category '{c}'"),
-                    )
-                }
+                None => return self.refuse(Error, &call, &format!("unknown log category '{c}'")),
             }
         }
         self.logging_on = on;
@@ -210,65 +247,90 @@ impl Instance {
                 self.categories[k] = on;
             }
         }
-        fmi2OK
+        OK
     }
 
-    /// fmi2SetupExperiment.
-    pub fn setup_experiment(&mut self, start: f64, stop: Option<f64>) -> fmi2Status {
-        if let Err(s) = self.check(Call::SetupExperiment, "fmi2SetupExperiment") {
-            return s;
-        }
+    /// Refuse non-finite times or a stop time before the start time.
+    fn set_times(&mut self, call: &str, start: f64, stop: Option<f64>) -> Result<(), Status> {
         if !start.is_finite() || stop.is_some_and(|t| !t.is_finite() || t < start) {
-            return self.refuse(
-                fmi2Error,
-                "fmi2SetupExperiment",
+            return Err(self.refuse(
+                Error,
+                call,
                 &format!("invalid times: startTime {start}, stopTime {stop:?}"),
-            );
+            ));
         }
         self.start_time = start;
         self.time = start;
         self.stop_time = stop;
-        fmi2OK
+        Ok(())
     }
 
-    /// fmi2EnterInitializationMode.
-    pub fn enter_initialization_mode(&mut self) -> fmi2Status {
-        let call = "fmi2EnterInitializationMode";
-        if let Err(s) = self.check(Call::EnterInitializationMode, call) {
+    /// fmi2SetupExperiment.
+    pub fn setup_experiment(&mut self, start: f64, stop: Option<f64>) -> Status {
+        let call = self.call_name("SetupExperiment");
+        if let Err(s) = self.check(Call::SetupExperiment, &call) {
             return s;
         }
+        match self.set_times(&call, start, stop) {
+            Ok(()) => OK,
+            Err(s) => s,
+        }
+    }
+
+    /// fmi2EnterInitializationMode (the times came with fmi2SetupExperiment).
+    pub fn enter_initialization_mode(&mut self) -> Status {
+        let call = self.call_name("EnterInitializationMode");
+        if let Err(s) = self.check(Call::EnterInitializationMode, &call) {
+            return s;
+        }
+        self.enter_initialization(&call)
+    }
+
+    /// fmi3EnterInitializationMode: FMI 3 passes the experiment's times here.
+    pub fn enter_initialization_mode_at(&mut self, start: f64, stop: Option<f64>) -> Status {
+        let call = self.call_name("EnterInitializationMode");
+        if let Err(s) = self.check(Call::EnterInitializationMode, &call) {
+            return s;
+        }
+        if let Err(s) = self.set_times(&call, start, stop) {
+            return s;
+        }
+        self.enter_initialization(&call)
+    }
+
+    fn enter_initialization(&mut self, call: &str) -> Status {
         if let Err(e) = self.model.enter_initialization() {
             return self.model_error(call, e);
         }
         self.state = State::InitializationMode;
-        fmi2OK
+        OK
     }
 
     /// fmi2ExitInitializationMode: the model builds what its parameters define.
-    pub fn exit_initialization_mode(&mut self) -> fmi2Status {
-        let call = "fmi2ExitInitializationMode";
-        if let Err(s) = self.check(Call::ExitInitializationMode, call) {
+    pub fn exit_initialization_mode(&mut self) -> Status {
+        let call = self.call_name("ExitInitializationMode");
+        if let Err(s) = self.check(Call::ExitInitializationMode, &call) {
             return s;
         }
         if let Err(e) = self.model.exit_initialization() {
-            return self.fail(call, e.message());
+            return self.fail(&call, e.message());
         }
         self.state = State::StepComplete;
-        fmi2OK
+        OK
     }
 
     /// fmi2Terminate.
-    pub fn terminate(&mut self) -> fmi2Status {
-        if let Err(s) = self.check(Call::Terminate, "fmi2Terminate") {
+    pub fn terminate(&mut self) -> Status {
+        if let Err(s) = self.check(Call::Terminate, &self.call_name("Terminate")) {
             return s;
         }
         self.state = State::Terminated;
-        fmi2OK
+        OK
     }
 
     /// fmi2Reset: back to the state right after instantiation.
-    pub fn reset(&mut self) -> fmi2Status {
-        if let Err(s) = self.check(Call::Reset, "fmi2Reset") {
+    pub fn reset(&mut self) -> Status {
+        if let Err(s) = self.check(Call::Reset, &self.call_name("Reset")) {
             return s;
         }
         self.model.reset();
@@ -278,7 +340,7 @@ impl Instance {
         self.stop_time = None;
         self.logging_on = self.instantiation_logging;
         self.categories.iter_mut().for_each(|c| *c = true);
-        fmi2OK
+        OK
     }
 
     /// fmi2Get*: check the state, then [`Instance::read`].
@@ -286,7 +348,7 @@ impl Instance {
         &mut self,
         call: &str,
         get: impl FnOnce(&mut dyn FmuModel) -> Result<(), ModelError>,
-    ) -> fmi2Status {
+    ) -> Status {
         if let Err(s) = self.check(Call::Get, call) {
             return s;
         }
@@ -299,9 +361,9 @@ impl Instance {
         &mut self,
         call: &str,
         get: impl FnOnce(&mut dyn FmuModel) -> Result<(), ModelError>,
-    ) -> fmi2Status {
+    ) -> Status {
         match get(self.model.as_mut()) {
-            Ok(()) => fmi2OK,
+            Ok(()) => OK,
             Err(e) => self.model_error(call, e),
         }
     }
@@ -311,7 +373,7 @@ impl Instance {
         &mut self,
         call: &str,
         set: impl FnOnce(&mut dyn FmuModel, Phase) -> Result<SetReport, ModelError>,
-    ) -> fmi2Status {
+    ) -> Status {
         if let Err(s) = self.check(Call::Set, call) {
             return s;
         }
@@ -319,21 +381,21 @@ impl Instance {
     }
 
     /// Write into the model (the state was checked by the caller), telling it the
-    /// [`Phase`]; discarded values are logged and make the status fmi2Discard.
+    /// [`Phase`]; discarded values are logged and make the status Discard.
     pub fn write(
         &mut self,
         call: &str,
         set: impl FnOnce(&mut dyn FmuModel, Phase) -> Result<SetReport, ModelError>,
-    ) -> fmi2Status {
+    ) -> Status {
         match set(self.model.as_mut(), phase(self.state)) {
             Ok(report) => {
                 for m in &report.discarded {
-                    self.log(fmi2Discard, &format!("{call}: {m}"));
+                    self.log(Discard, &format!("{call}: {m}"));
                 }
                 if report.discarded.is_empty() {
-                    fmi2OK
+                    OK
                 } else {
-                    fmi2Discard
+                    Discard
                 }
             }
             Err(e) => self.model_error(call, e),
@@ -341,15 +403,15 @@ impl Instance {
     }
 
     /// fmi2DoStep.
-    pub fn do_step(&mut self, t: f64, h: f64) -> fmi2Status {
-        let call = "fmi2DoStep";
+    pub fn do_step(&mut self, t: f64, h: f64) -> Status {
+        let call = &self.call_name("DoStep");
         if let Err(s) = self.check(Call::DoStep, call) {
             return s;
         }
         let tol = TIME_TOLERANCE * self.time.abs().max(1.0);
         if !t.is_finite() || (t - self.time).abs() > tol {
             return self.refuse(
-                fmi2Error,
+                Error,
                 call,
                 &format!(
                     "currentCommunicationPoint {t} differs from the FMU time {} by more than {tol:e}",
@@ -359,7 +421,7 @@ impl Instance {
         }
         if !(h.is_finite() && h > 0.0) {
             return self.refuse(
-                fmi2Error,
+                Error,
                 call,
                 &format!("communicationStepSize must be > 0, got {h}"),
             );
@@ -367,7 +429,7 @@ impl Instance {
         if let Some(stop) = self.stop_time {
             if t + h > stop + TIME_TOLERANCE * stop.abs().max(1.0) {
                 return self.refuse(
-                    fmi2Error,
+                    Error,
                     call,
                     &format!("step to {} goes beyond stopTime {stop}", t + h),
                 );
@@ -377,7 +439,7 @@ impl Instance {
             return self.fail(call, e.message());
         }
         self.time = t + h;
-        fmi2OK
+        OK
     }
 
     /// The FMU's time (fmi2LastSuccessfulTime).
@@ -417,6 +479,12 @@ impl Instance {
         if snap.state == State::Fatal {
             return Err("a state saved in Fatal cannot be restored".into());
         }
+        if !self.version.has_state(snap.state) {
+            return Err(format!(
+                "the state was saved in {}, which FMI 3.0 does not have",
+                snap.state.name(Version::Fmi2)
+            ));
+        }
         Ok(())
     }
 
@@ -446,7 +514,7 @@ mod tests {
         let bytes = fixture_controller().to_json().into_bytes();
         std::fs::write(dir.join(CONTROLLER_FILE), &bytes).unwrap();
         let g = guid(MODELS[model], &bytes);
-        let inst = Instance::new(&g, &dir, Logger::none("t"), false)
+        let inst = Instance::new(Version::Fmi2, &g, &dir, Logger::none("t"), false)
             .map_err(|(_, e)| e)
             .unwrap();
         (inst, dir)
@@ -455,18 +523,18 @@ mod tests {
     #[test]
     fn a_failed_step_enters_error_a_refused_one_does_not() {
         let (mut i, dir) = fixture("fail", 0);
-        assert_eq!(i.setup_experiment(0.0, None), fmi2OK);
-        assert_eq!(i.enter_initialization_mode(), fmi2OK);
-        assert_eq!(i.exit_initialization_mode(), fmi2OK);
-        assert_eq!(i.do_step(0.0, -1.0), fmi2Error); // refused: nothing changes
+        assert_eq!(i.setup_experiment(0.0, None), OK);
+        assert_eq!(i.enter_initialization_mode(), OK);
+        assert_eq!(i.exit_initialization_mode(), OK);
+        assert_eq!(i.do_step(0.0, -1.0), Error); // refused: nothing changes
         assert_eq!(i.state(), State::StepComplete);
         let before = i.snapshot();
-        assert_eq!(i.do_step(0.0, 1e300), fmi2Error); // the step map overflows: a failure
+        assert_eq!(i.do_step(0.0, 1e300), Error); // the step map overflows: a failure
         assert_eq!(i.state(), State::Error);
         assert_eq!(i.time(), 0.0, "the failed step was not applied");
-        assert_eq!(i.do_step(0.0, 1e-3), fmi2Error);
+        assert_eq!(i.do_step(0.0, 1e-3), Error);
         assert_eq!(i.restore(&before), Ok(()));
-        assert_eq!(i.do_step(0.0, 1e-3), fmi2OK);
+        assert_eq!(i.do_step(0.0, 1e-3), OK);
         std::fs::remove_dir_all(dir).unwrap();
     }
 

@@ -1,11 +1,14 @@
-//! The host's logger, called as `logger(env, instanceName, status, category, "%s", text)`:
-//! the message is always passed through "%s", so a '%' in the text is never interpreted.
-//! And the log categories the FMUs declare ([`LOG_CATEGORIES`]).
+//! The host's logger, for both versions: FMI 2's is called as
+//! `logger(env, instanceName, status, category, "%s", text)` (the message always passes
+//! through "%s", so a '%' in the text is never interpreted); FMI 3's as
+//! `logMessage(env, status, category, text)` (no format). And the log categories the FMUs
+//! declare ([`LOG_CATEGORIES`]).
 
-use std::ffi::CString;
+use std::ffi::{c_void, CString};
 
-use crate::types::fmi2Status::{self, *};
-use crate::types::{fmi2CallbackLogger, fmi2ComponentEnvironment};
+use crate::fmi3::types::fmi3LogMessageCallback;
+use crate::status::Status;
+use crate::types::fmi2CallbackLogger;
 
 pub use hyperlpv::fmu::LOG_CATEGORIES;
 
@@ -20,14 +23,14 @@ pub enum Category {
 }
 
 impl Category {
-    /// The category of a message logged with `status` (fmi2OK: a call trace).
-    pub fn of(status: fmi2Status) -> Category {
+    /// The category of a message logged with `status` (OK: a call trace).
+    pub fn of(status: Status) -> Category {
         match status {
-            fmi2OK | fmi2Pending => Category::Calls,
-            fmi2Warning => Category::Warning,
-            fmi2Discard => Category::Discard,
-            fmi2Error => Category::Error,
-            fmi2Fatal => Category::Fatal,
+            Status::OK => Category::Calls,
+            Status::Warning => Category::Warning,
+            Status::Discard => Category::Discard,
+            Status::Error => Category::Error,
+            Status::Fatal => Category::Fatal,
         }
     }
     /// Position in [`LOG_CATEGORIES`].
@@ -40,10 +43,17 @@ impl Category {
     }
 }
 
+/// The host's callback, by version (either may be absent).
+#[derive(Clone, Copy)]
+enum Callback {
+    Fmi2(fmi2CallbackLogger),
+    Fmi3(fmi3LogMessageCallback),
+}
+
 /// A copy of the host's logger and environment (either may be NULL).
 pub struct Logger {
-    logger: fmi2CallbackLogger,
-    env: fmi2ComponentEnvironment,
+    callback: Callback,
+    env: *mut c_void,
     name: CString,
 }
 
@@ -52,10 +62,19 @@ fn c_string(s: &str) -> CString {
 }
 
 impl Logger {
-    /// A logger for an instance called `name`.
-    pub fn new(logger: fmi2CallbackLogger, env: fmi2ComponentEnvironment, name: &str) -> Self {
+    /// An FMI 2 logger for an instance called `name`.
+    pub fn new(logger: fmi2CallbackLogger, env: *mut c_void, name: &str) -> Self {
         Logger {
-            logger,
+            callback: Callback::Fmi2(logger),
+            env,
+            name: c_string(name),
+        }
+    }
+
+    /// An FMI 3 logger (`logMessage`) for an instance called `name`.
+    pub fn fmi3(log_message: fmi3LogMessageCallback, env: *mut c_void, name: &str) -> Self {
+        Logger {
+            callback: Callback::Fmi3(log_message),
             env,
             name: c_string(name),
         }
@@ -67,23 +86,29 @@ impl Logger {
     }
 
     /// Send one message.
-    pub fn log(&self, status: fmi2Status, category: &str, message: &str) {
-        if let Some(f) = self.logger {
-            let cat = c_string(category);
-            let msg = c_string(message);
+    pub fn log(&self, status: Status, category: &str, message: &str) {
+        let cat = c_string(category);
+        let msg = c_string(message);
+        match self.callback {
             // SAFETY: the host guaranteed at fmi2Instantiate that `logger` is a valid
             // function with the FMI 2.0 signature; every string passed is NUL-terminated and
             // lives for the duration of the call; the format is a literal "%s".
-            unsafe {
+            Callback::Fmi2(Some(f)) => unsafe {
                 f(
                     self.env,
                     self.name.as_ptr(),
-                    status,
+                    status.into(),
                     cat.as_ptr(),
                     c"%s".as_ptr(),
                     msg.as_ptr(),
                 )
-            }
+            },
+            // SAFETY: the host guaranteed at fmi3Instantiate* that `logMessage` is a valid
+            // function with the FMI 3.0 signature; the strings live for the call.
+            Callback::Fmi3(Some(f)) => unsafe {
+                f(self.env, status.into(), cat.as_ptr(), msg.as_ptr())
+            },
+            Callback::Fmi2(None) | Callback::Fmi3(None) => {}
         }
     }
 }

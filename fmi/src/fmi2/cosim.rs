@@ -1,11 +1,11 @@
 //! Co-simulation: fmi2DoStep, fmi2CancelStep, the status inquiries, and the capabilities
 //! this FMU does not have (directional derivatives, input derivatives, output derivatives),
-//! which are exported and return fmi2Error with a logged reason.
+//! which are exported and return Error with a logged reason.
 
 use super::with;
 use crate::fsm::Call;
 use crate::instance::Instance;
-use crate::types::fmi2Status::*;
+use crate::status::Status::{self, *};
 use crate::types::*;
 
 /// fmi2GetDirectionalDerivative: not provided (providesDirectionalDerivative = false).
@@ -32,7 +32,7 @@ pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
     );
     with(c, "fmi2GetDirectionalDerivative", |inst| {
         inst.refuse(
-            fmi2Error,
+            Error,
             "fmi2GetDirectionalDerivative",
             "not supported (providesDirectionalDerivative = false)",
         )
@@ -54,7 +54,7 @@ pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
     let _ = (vr, nvr, order, value);
     with(c, "fmi2SetRealInputDerivatives", |inst| {
         inst.refuse(
-            fmi2Error,
+            Error,
             "fmi2SetRealInputDerivatives",
             "not supported (canInterpolateInputs = false: inputs are held over a step)",
         )
@@ -76,7 +76,7 @@ pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
     let _ = (vr, nvr, order, value);
     with(c, "fmi2GetRealOutputDerivatives", |inst| {
         inst.refuse(
-            fmi2Error,
+            Error,
             "fmi2GetRealOutputDerivatives",
             "not supported (maxOutputDerivativeOrder = 0)",
         )
@@ -108,17 +108,17 @@ pub unsafe extern "C" fn fmi2DoStep(
 pub unsafe extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status {
     with(c, "fmi2CancelStep", |inst| {
         inst.refuse(
-            fmi2Error,
+            Error,
             "fmi2CancelStep",
             "no asynchronous step in progress (canRunAsynchronuously = false)",
         )
     })
 }
 
-unsafe fn status_common(inst: &Instance, call: &str, value_null: bool) -> Result<(), fmi2Status> {
+unsafe fn status_common(inst: &Instance, call: &str, value_null: bool) -> Result<(), Status> {
     inst.check(Call::GetStatus, call)?;
     if value_null {
-        return Err(inst.refuse(fmi2Error, call, "value is NULL"));
+        return Err(inst.refuse(Error, call, "value is NULL"));
     }
     Ok(())
 }
@@ -138,7 +138,7 @@ pub unsafe extern "C" fn fmi2GetStatus(
             return st;
         }
         inst.refuse(
-            fmi2Discard,
+            Discard,
             "fmi2GetStatus",
             &format!("status kind {s} not available (steps are synchronous)"),
         )
@@ -161,10 +161,10 @@ pub unsafe extern "C" fn fmi2GetRealStatus(
         }
         if s == fmi2LastSuccessfulTime {
             *value = inst.time();
-            fmi2OK
+            OK
         } else {
             inst.refuse(
-                fmi2Discard,
+                Discard,
                 "fmi2GetRealStatus",
                 &format!("status kind {s} not available"),
             )
@@ -187,7 +187,7 @@ pub unsafe extern "C" fn fmi2GetIntegerStatus(
             return st;
         }
         inst.refuse(
-            fmi2Discard,
+            Discard,
             "fmi2GetIntegerStatus",
             &format!("status kind {s} not available"),
         )
@@ -210,10 +210,10 @@ pub unsafe extern "C" fn fmi2GetBooleanStatus(
         }
         if s == fmi2Terminated {
             *value = fmi2False;
-            fmi2OK
+            OK
         } else {
             inst.refuse(
-                fmi2Discard,
+                Discard,
                 "fmi2GetBooleanStatus",
                 &format!("status kind {s} not available"),
             )
@@ -236,7 +236,7 @@ pub unsafe extern "C" fn fmi2GetStringStatus(
             return st;
         }
         inst.refuse(
-            fmi2Discard,
+            Discard,
             "fmi2GetStringStatus",
             &format!("status kind {s} not available"),
         )

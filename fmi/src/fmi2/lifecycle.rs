@@ -5,10 +5,13 @@ use std::ffi::c_void;
 use std::os::raw::c_char;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
-use super::{string, with, Component, INSTANCE_MAGIC};
+use super::with;
+use crate::boundary::{free_handle, into_handle, string};
+use crate::fsm::Version;
 use crate::instance::Instance;
 use crate::log::{Category, Logger};
-use crate::types::fmi2Status::*;
+use crate::status::Status;
+use crate::status::Status::*;
 use crate::types::*;
 use crate::uri;
 
@@ -37,7 +40,7 @@ pub unsafe extern "C" fn fmi2SetDebugLogging(
 ) -> fmi2Status {
     with(c, "fmi2SetDebugLogging", |inst| {
         if nCategories > 0 && categories.is_null() {
-            return inst.refuse(fmi2Error, "fmi2SetDebugLogging", "categories is NULL");
+            return inst.refuse(Error, "fmi2SetDebugLogging", "categories is NULL");
         }
         let mut names = Vec::with_capacity(nCategories);
         for k in 0..nCategories {
@@ -45,7 +48,7 @@ pub unsafe extern "C" fn fmi2SetDebugLogging(
                 Some(s) => names.push(s),
                 None => {
                     return inst.refuse(
-                        fmi2Error,
+                        Error,
                         "fmi2SetDebugLogging",
                         &format!("categories[{k}] is NULL"),
                     )
@@ -81,7 +84,7 @@ pub unsafe extern "C" fn fmi2Instantiate(
         let logger = Logger::new(cb, env, if name.is_empty() { "?" } else { &name });
         let refuse = |logger: &Logger, why: &str| {
             logger.log(
-                fmi2Error,
+                Status::Error,
                 Category::Error.name(),
                 &format!("fmi2Instantiate: {why}; no instance created"),
             );
@@ -108,16 +111,13 @@ pub unsafe extern "C" fn fmi2Instantiate(
             Ok(d) => d,
             Err(e) => return refuse(&logger, &format!("fmuResourceLocation: {e}")),
         };
-        match Instance::new(&guid, &dir, logger, loggingOn != fmi2False) {
+        match Instance::new(Version::Fmi2, &guid, &dir, logger, loggingOn != fmi2False) {
             Ok(inst) => {
                 inst.log(
-                    fmi2OK,
+                    Status::OK,
                     &format!("fmi2Instantiate: {} ready", inst.info().model_identifier),
                 );
-                Box::into_raw(Box::new(Component {
-                    magic: INSTANCE_MAGIC,
-                    inst,
-                })) as fmi2Component
+                into_handle(inst) as fmi2Component
             }
             Err((logger, why)) => refuse(&logger, &why),
         }
@@ -131,15 +131,7 @@ pub unsafe extern "C" fn fmi2Instantiate(
 /// `c` NULL or from fmi2Instantiate, not yet freed.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
-    if c.is_null() {
-        return;
-    }
-    let comp = c as *mut Component;
-    if (*comp).magic != INSTANCE_MAGIC {
-        return;
-    }
-    (*comp).magic = 0;
-    let _ = catch_unwind(AssertUnwindSafe(|| drop(Box::from_raw(comp))));
+    free_handle(c)
 }
 
 /// fmi2SetupExperiment (the tolerance is not used: steps are exact to the interpolation bound).

@@ -1,0 +1,3 @@
+//! FMI 3.0
+
+pub mod types;
