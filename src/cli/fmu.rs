@@ -1,12 +1,15 @@
-//! `hyperlpv fmu`: package the FMI 2.0 co-simulation FMUs (one per model of
-//! `hyperlpv::fmu::models::MODELS`: `HypersonicLPV.fmu`, the closed loop, at `--out`, default
-//! `./target/fmu/HypersonicLPV.fmu`, and `HypersonicLPVController.fmu` beside it). The work
-//! is in [`crate::fmu::package`]; this file parses the arguments and prints.
+//! `hyperlpv fmu`: package the co-simulation FMUs (one per model of
+//! `hyperlpv::fmu::models::MODELS`: `HypersonicLPV.fmu`, the closed loop, and
+//! `HypersonicLPVController.fmu` beside it), FMI 2.0 and FMI 3.0. Without `--fmi-version`
+//! both are written: FMI 2 at `--out` (default `./target/fmu/HypersonicLPV.fmu`) and FMI 3
+//! in `fmi3/` beside it (default `./target/fmu/fmi3/HypersonicLPV.fmu`); with
+//! `--fmi-version N` only version N, at `--out` (default: that version's default path). The
+//! work is in [`crate::fmu::package`]; this file parses the arguments and prints.
 
 use std::path::{Path, PathBuf};
 
 use crate::error::{Error, Result};
-use crate::fmu::package;
+use crate::fmu::package::{self, FmiVersion};
 use crate::sim::fixture;
 
 /// Arguments of `hyperlpv fmu`.
@@ -19,10 +22,15 @@ pub struct FmuArgs {
     /// Design file (TOML) for the synthesis run when no `--controller` is given.
     #[arg(long, conflicts_with = "controller")]
     pub config: Option<PathBuf>,
-    /// Output path of the closed-loop FMU (default ./target/fmu/HypersonicLPV.fmu); the
-    /// controller-only FMU is written beside it.
+    /// Output path of the closed-loop FMU (default ./target/fmu/HypersonicLPV.fmu, FMI 3:
+    /// ./target/fmu/fmi3/HypersonicLPV.fmu); the controller-only FMU is written beside it.
+    /// Without --fmi-version, this is the FMI 2 FMU's path and the FMI 3 FMUs go to fmi3/
+    /// beside it.
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Write only the FMUs of this FMI version (2 or 3). Default: both.
+    #[arg(long, value_parser = clap::value_parser!(u32).range(2..=3))]
+    pub fmi_version: Option<u32>,
     /// TESTS ONLY: package the hand-built test fixture controller (NOT synthesized, no
     /// certificate; the documentation says so).
     #[arg(long, conflicts_with = "controller")]
@@ -52,7 +60,23 @@ fn synthesize(out: &Path, config: Option<&Path>) -> Result<Vec<u8>> {
 
 /// Run `hyperlpv fmu`.
 pub fn run(args: FmuArgs) -> Result<()> {
-    let out = args.out.unwrap_or_else(package::default_out);
+    let only = args.fmi_version.map(|n| match n {
+        2 => FmiVersion::V2,
+        _ => FmiVersion::V3,
+    });
+    // (version, primary output) of each set of FMUs to write
+    let jobs: Vec<(FmiVersion, PathBuf)> = match (only, &args.out) {
+        (Some(v), Some(out)) => vec![(v, out.clone())],
+        (Some(v), None) => vec![(v, package::default_out(v))],
+        (None, out) => {
+            let fmi2 = out
+                .clone()
+                .unwrap_or_else(|| package::default_out(FmiVersion::V2));
+            let fmi3 = package::fmi3_beside(&fmi2);
+            vec![(FmiVersion::V2, fmi2), (FmiVersion::V3, fmi3)]
+        }
+    };
+    let out = jobs[0].1.clone();
     let bytes = if args.fixture_controller {
         eprintln!("hyperlpv fmu: packaging the TEST FIXTURE controller (not synthesized)");
         fixture::fixture_controller().to_json().into_bytes()
@@ -74,9 +98,12 @@ pub fn run(args: FmuArgs) -> Result<()> {
             library.path.display()
         );
     }
-    let written = package::package_all(&out, &bytes, &library, &package::generation_info())?;
-    for p in written {
-        println!("wrote {}", p.display());
+    let info = package::generation_info();
+    for (version, primary) in &jobs {
+        let written = package::package_all(primary, &bytes, &library, &info, *version)?;
+        for p in written {
+            println!("wrote {} (FMI {})", p.display(), version.attribute());
+        }
     }
     Ok(())
 }

@@ -1,6 +1,8 @@
-//! The typed `modelDescription.xml` (FMI 2.0 co-simulation) of a model, built from its
-//! variable table and the shared unit/type definitions, and serialized with quick-xml (whose
-//! escaper is the only one used for the FMU's XML and HTML).
+//! The typed `modelDescription.xml` of a model, FMI 2.0 or FMI 3.0 co-simulation, built from
+//! its variable table and the shared unit/type definitions (one source for both versions:
+//! [`ModelDescription::new`] is version-independent, only the writers differ), and
+//! serialized with quick-xml (whose escaper is the only one used for the FMU's XML and HTML).
+//! docs/fmu.md §3 lists what each version's file holds.
 
 use quick_xml::events::{BytesDecl, BytesText, Event};
 use quick_xml::Writer;
@@ -8,9 +10,53 @@ use quick_xml::Writer;
 use super::guid::{fmt_f, guid, sha256_hex};
 use super::model::ModelInfo;
 use super::variables::{
-    Causality, TypeDef, UnitDef, VarDef, VarType, Variability, INTERFACE_VERSION, TYPES, UNITS,
+    enum_type, Causality, EnumTypeDef, TypeDef, UnitDef, VarDef, VarType, Variability, ENUM_TYPES,
+    INTERFACE_VERSION, TIME_VR, TYPES, UNITS,
 };
 use super::{CONTROLLER_FILE, DEFAULT_EXPERIMENT, LOG_CATEGORIES};
+
+/// The FMI version of an FMU (its modelDescription.xml, its binaries folder, its C header).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum FmiVersion {
+    /// FMI 2.0 co-simulation.
+    V2,
+    /// FMI 3.0 co-simulation.
+    V3,
+}
+
+impl FmiVersion {
+    /// Both, in packaging order.
+    pub const ALL: [FmiVersion; 2] = [FmiVersion::V2, FmiVersion::V3];
+    /// The `fmiVersion` attribute.
+    pub fn attribute(self) -> &'static str {
+        match self {
+            FmiVersion::V2 => "2.0",
+            FmiVersion::V3 => "3.0",
+        }
+    }
+    /// The major number (2 or 3), as `--fmi-version` takes it.
+    pub fn major(self) -> u32 {
+        match self {
+            FmiVersion::V2 => 2,
+            FmiVersion::V3 => 3,
+        }
+    }
+    /// The FMU's platform folder under `binaries/` (FMI 2: `linux64`; FMI 3: the
+    /// architecture-system tuple `x86_64-linux`).
+    pub fn platform_dir(self) -> &'static str {
+        match self {
+            FmiVersion::V2 => "linux64",
+            FmiVersion::V3 => "x86_64-linux",
+        }
+    }
+}
+
+/// Author of the FMUs (modelDescription `author`).
+pub const AUTHOR: &str = "the hyperlpv authors";
+/// Copyright notice of the FMUs (modelDescription `copyright`).
+pub const COPYRIGHT: &str = "Copyright (c) 2026 the hyperlpv authors";
+/// License of the FMUs (modelDescription `license`): the crate's license.
+pub const LICENSE: &str = env!("CARGO_PKG_LICENSE");
 
 /// What the packager records about the build in modelDescription.xml.
 #[derive(Debug, Clone)]
@@ -80,6 +126,17 @@ pub enum TypedValue {
         /// start.
         start: Option<bool>,
     },
+    /// An Enumeration variable (FMI 2: Integer access; FMI 3: Int64 access).
+    Enumeration {
+        /// declaredType (an [`EnumOut`]).
+        declared_type: String,
+        /// min.
+        min: Option<i64>,
+        /// max.
+        max: Option<i64>,
+        /// start.
+        start: Option<i64>,
+    },
 }
 
 /// `<ScalarVariable>`.
@@ -101,7 +158,9 @@ pub struct ScalarVariable {
     pub value: TypedValue,
 }
 
-/// `<Unknown>` of ModelStructure: 1-based index, dependencies (None: not given).
+/// An unknown of ModelStructure (FMI 2 `<Unknown index>`, FMI 3 `<Output valueReference>` /
+/// `<InitialUnknown valueReference>`): which variable, and the knowns it depends on, as
+/// 1-based indices into ModelVariables (FMI 3 writes their value references instead).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Unknown {
     /// 1-based index of the variable in ModelVariables.
@@ -110,15 +169,45 @@ pub struct Unknown {
     pub dependencies: Option<Vec<usize>>,
 }
 
+/// An Enumeration type: name and items (name, value, description).
+#[derive(Debug, Clone, PartialEq)]
+pub struct EnumOut {
+    /// name.
+    pub name: String,
+    /// Items: (name, value, description).
+    pub items: Vec<(String, i64, String)>,
+}
+
+impl From<&EnumTypeDef> for EnumOut {
+    fn from(t: &EnumTypeDef) -> Self {
+        EnumOut {
+            name: t.name.into(),
+            items: t
+                .items
+                .iter()
+                .map(|i| (i.name.into(), i64::from(i.value), i.description.into()))
+                .collect(),
+        }
+    }
+}
+
 /// The whole modelDescription.xml.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ModelDescription {
+    /// Which standard the file follows.
+    pub fmi_version: FmiVersion,
     /// modelName.
     pub model_name: String,
-    /// guid.
+    /// guid (FMI 2) / instantiationToken (FMI 3): the same value.
     pub guid: String,
     /// description.
     pub description: String,
+    /// author.
+    pub author: String,
+    /// copyright.
+    pub copyright: String,
+    /// license.
+    pub license: String,
     /// Version of the model (the crate version).
     pub version: String,
     /// generationTool.
@@ -129,8 +218,10 @@ pub struct ModelDescription {
     pub co_simulation: CoSimulation,
     /// UnitDefinitions.
     pub units: Vec<UnitOut>,
-    /// TypeDefinitions.
+    /// TypeDefinitions: the Real (Float64) types.
     pub types: Vec<TypeOut>,
+    /// TypeDefinitions: the Enumeration types.
+    pub enum_types: Vec<EnumOut>,
     /// LogCategories: (name, description).
     pub log_categories: Vec<(String, String)>,
     /// (start, stop, step).
@@ -143,6 +234,9 @@ pub struct ModelDescription {
     pub controller_sha256: String,
     /// ModelVariables, in value-reference order of the table.
     pub variables: Vec<ScalarVariable>,
+    /// The independent variable `time` (FMI 3 only, written first; value reference
+    /// [`TIME_VR`]).
+    pub independent: Option<(String, u32, String)>,
     /// ModelStructure/Outputs.
     pub outputs: Vec<Unknown>,
     /// ModelStructure/InitialUnknowns.
@@ -209,6 +303,12 @@ impl From<&TypeDef> for TypeOut {
 impl From<&VarDef> for ScalarVariable {
     fn from(v: &VarDef) -> Self {
         let value = match v.ty {
+            VarType::Integer if enum_type(v).is_some() => TypedValue::Enumeration {
+                declared_type: enum_type(v).expect("checked").name.into(),
+                min: v.min.map(|m| m as i64),
+                max: v.max.map(|m| m as i64),
+                start: v.start.map(|s| s as i64),
+            },
             VarType::Real => TypedValue::Real {
                 declared_type: v.declared_type.map(String::from),
                 unit: v.unit.map(String::from),
@@ -238,8 +338,13 @@ impl From<&VarDef> for ScalarVariable {
 }
 
 impl ModelDescription {
-    /// The description of `model` packaged with `controller_bytes`.
-    pub fn new(model: &ModelInfo, controller_bytes: &[u8], info: &GenerationInfo) -> Self {
+    /// The description of `model` packaged with `controller_bytes`, for `fmi_version`.
+    pub fn new(
+        model: &ModelInfo,
+        controller_bytes: &[u8],
+        info: &GenerationInfo,
+        fmi_version: FmiVersion,
+    ) -> Self {
         let vars = model.variables;
         let index_of = |name: &str| {
             vars.iter()
@@ -256,18 +361,37 @@ impl ModelDescription {
                 dependencies: Some(v.depends_on.iter().map(|d| index_of(d)).collect()),
             })
             .collect();
-        // initial unknowns: dependencies omitted (may depend on every known at init)
+        // Initial unknowns (the outputs, computed at the end of initialization) list their
+        // dependencies as Reference-FMUs does: the inputs they depend on directly, and every
+        // parameter, since the parameters define the system the model builds at
+        // ExitInitializationMode (a conservative superset, from the same table).
+        let parameters: Vec<usize> = vars
+            .iter()
+            .enumerate()
+            .filter(|(_, v)| v.causality == Causality::Parameter)
+            .map(|(k, _)| k + 1)
+            .collect();
         let initial_unknowns = outputs
             .iter()
-            .map(|u| Unknown {
-                index: u.index,
-                dependencies: None,
+            .map(|u| {
+                let mut deps = u.dependencies.clone().unwrap_or_default();
+                deps.extend(&parameters);
+                deps.sort_unstable();
+                deps.dedup();
+                Unknown {
+                    index: u.index,
+                    dependencies: Some(deps),
+                }
             })
             .collect();
         ModelDescription {
+            fmi_version,
             model_name: model.model_identifier.into(),
             guid: guid(model, controller_bytes),
             description: model.description.into(),
+            author: AUTHOR.into(),
+            copyright: COPYRIGHT.into(),
+            license: LICENSE.into(),
             version: info.version.clone(),
             generation_tool: info.tool.clone(),
             generation_date_and_time: info.date_time.clone(),
@@ -286,6 +410,7 @@ impl ModelDescription {
             },
             units: UNITS.iter().map(UnitOut::from).collect(),
             types: TYPES.iter().map(TypeOut::from).collect(),
+            enum_types: ENUM_TYPES.iter().map(EnumOut::from).collect(),
             log_categories: LOG_CATEGORIES
                 .iter()
                 .map(|(n, d)| (n.to_string(), d.to_string()))
@@ -295,6 +420,8 @@ impl ModelDescription {
             controller_file: format!("resources/{CONTROLLER_FILE}"),
             controller_sha256: sha256_hex(controller_bytes),
             variables: vars.iter().map(ScalarVariable::from).collect(),
+            independent: (fmi_version == FmiVersion::V3)
+                .then(|| ("time".into(), TIME_VR, "Simulation time".into())),
             outputs,
             initial_unknowns,
         }
@@ -303,11 +430,70 @@ impl ModelDescription {
     /// Serialize (UTF-8, indented by two spaces).
     pub fn to_xml(&self) -> String {
         let mut w = Writer::new_with_indent(Vec::new(), b' ', 2);
-        self.write(&mut w)
-            .expect("writing XML into memory cannot fail");
+        match self.fmi_version {
+            FmiVersion::V2 => self.write(&mut w),
+            FmiVersion::V3 => self.write_v3(&mut w),
+        }
+        .expect("writing XML into memory cannot fail");
         let mut s = String::from_utf8(w.into_inner()).expect("quick-xml writes UTF-8");
         s.push('\n');
         s
+    }
+
+    /// The root attributes both versions share, after `fmiVersion`, `modelName` and the
+    /// GUID / instantiation token.
+    fn common_attributes(&self) -> Vec<(&'static str, &str)> {
+        vec![
+            ("description", self.description.as_str()),
+            ("author", self.author.as_str()),
+            ("version", self.version.as_str()),
+            ("copyright", self.copyright.as_str()),
+            ("license", self.license.as_str()),
+            ("generationTool", self.generation_tool.as_str()),
+            (
+                "generationDateAndTime",
+                self.generation_date_and_time.as_str(),
+            ),
+            ("variableNamingConvention", "flat"),
+        ]
+    }
+
+    fn write_log_categories(&self, w: &mut Writer<Vec<u8>>) -> std::io::Result<()> {
+        w.create_element("LogCategories").write_inner_content(|w| {
+            for (n, d) in &self.log_categories {
+                w.create_element("Category")
+                    .with_attributes([("name", n.as_str()), ("description", d.as_str())])
+                    .write_empty()?;
+            }
+            Ok(())
+        })?;
+        Ok(())
+    }
+
+    fn write_default_experiment(&self, w: &mut Writer<Vec<u8>>) -> std::io::Result<()> {
+        let (t0, t1, dt) = self.default_experiment;
+        let (t0, t1, dt) = (fmt_f(t0), fmt_f(t1), fmt_f(dt));
+        w.create_element("DefaultExperiment")
+            .with_attributes([
+                ("startTime", t0.as_str()),
+                ("stopTime", t1.as_str()),
+                ("stepSize", dt.as_str()),
+            ])
+            .write_empty()?;
+        Ok(())
+    }
+
+    /// The hyperlpv annotation (interface version, controller file and its hash).
+    fn write_interface(&self, w: &mut Writer<Vec<u8>>) -> std::io::Result<()> {
+        let v = self.interface_version.to_string();
+        w.create_element("Interface")
+            .with_attributes([
+                ("version", v.as_str()),
+                ("controllerFile", self.controller_file.as_str()),
+                ("controllerSha256", self.controller_sha256.as_str()),
+            ])
+            .write_empty()?;
+        Ok(())
     }
 
     fn write(&self, w: &mut Writer<Vec<u8>>) -> std::io::Result<()> {
@@ -315,20 +501,15 @@ impl ModelDescription {
         let b = |x: bool| if x { "true" } else { "false" };
         let cs = &self.co_simulation;
         w.create_element("fmiModelDescription")
-            .with_attributes([
-                ("fmiVersion", "2.0"),
-                ("modelName", self.model_name.as_str()),
-                ("guid", self.guid.as_str()),
-                ("description", self.description.as_str()),
-                ("version", self.version.as_str()),
-                ("generationTool", self.generation_tool.as_str()),
-                (
-                    "generationDateAndTime",
-                    self.generation_date_and_time.as_str(),
-                ),
-                ("variableNamingConvention", "flat"),
-                ("numberOfEventIndicators", "0"),
-            ])
+            .with_attributes(
+                [
+                    ("fmiVersion", "2.0"),
+                    ("modelName", self.model_name.as_str()),
+                    ("guid", self.guid.as_str()),
+                ]
+                .into_iter()
+                .chain(self.common_attributes()),
+            )
             .write_inner_content(|w| {
                 let order = cs.max_output_derivative_order.to_string();
                 w.create_element("CoSimulation")
@@ -360,38 +541,13 @@ impl ModelDescription {
                     .write_empty()?;
                 self.write_units(w)?;
                 self.write_types(w)?;
-                w.create_element("LogCategories").write_inner_content(|w| {
-                    for (n, d) in &self.log_categories {
-                        w.create_element("Category")
-                            .with_attributes([("name", n.as_str()), ("description", d.as_str())])
-                            .write_empty()?;
-                    }
-                    Ok(())
-                })?;
-                let (t0, t1, dt) = self.default_experiment;
-                let (t0, t1, dt) = (fmt_f(t0), fmt_f(t1), fmt_f(dt));
-                w.create_element("DefaultExperiment")
-                    .with_attributes([
-                        ("startTime", t0.as_str()),
-                        ("stopTime", t1.as_str()),
-                        ("stepSize", dt.as_str()),
-                    ])
-                    .write_empty()?;
+                self.write_log_categories(w)?;
+                self.write_default_experiment(w)?;
                 w.create_element("VendorAnnotations")
                     .write_inner_content(|w| {
                         w.create_element("Tool")
                             .with_attribute(("name", "hyperlpv"))
-                            .write_inner_content(|w| {
-                                let v = self.interface_version.to_string();
-                                w.create_element("Interface")
-                                    .with_attributes([
-                                        ("version", v.as_str()),
-                                        ("controllerFile", self.controller_file.as_str()),
-                                        ("controllerSha256", self.controller_sha256.as_str()),
-                                    ])
-                                    .write_empty()?;
-                                Ok(())
-                            })?;
+                            .write_inner_content(|w| self.write_interface(w))?;
                         Ok(())
                     })?;
                 self.write_variables(w)?;
@@ -463,6 +619,15 @@ impl ModelDescription {
                             Ok(())
                         })?;
                 }
+                for t in &self.enum_types {
+                    w.create_element("SimpleType")
+                        .with_attribute(("name", t.name.as_str()))
+                        .write_inner_content(|w| {
+                            w.create_element("Enumeration")
+                                .write_inner_content(|w| write_items(w, t))?;
+                            Ok(())
+                        })?;
+                }
                 Ok(())
             })?;
         Ok(())
@@ -526,6 +691,213 @@ impl ModelDescription {
             })?;
         Ok(())
     }
+
+    /// FMI 3.0: the root, `<CoSimulation>`, units, `<Float64Type>` / `<EnumerationType>`,
+    /// log categories, default experiment, variables by type element, ModelStructure by
+    /// value reference, and the hyperlpv `<Annotation>` at the end.
+    fn write_v3(&self, w: &mut Writer<Vec<u8>>) -> std::io::Result<()> {
+        w.write_event(Event::Decl(BytesDecl::new("1.0", Some("UTF-8"), None)))?;
+        let b = |x: bool| if x { "true" } else { "false" };
+        let cs = &self.co_simulation;
+        w.create_element("fmiModelDescription")
+            .with_attributes(
+                [
+                    ("fmiVersion", "3.0"),
+                    ("modelName", self.model_name.as_str()),
+                    ("instantiationToken", self.guid.as_str()),
+                ]
+                .into_iter()
+                .chain(self.common_attributes()),
+            )
+            .write_inner_content(|w| {
+                let order = cs.max_output_derivative_order.to_string();
+                w.create_element("CoSimulation")
+                    .with_attributes([
+                        ("modelIdentifier", cs.model_identifier.as_str()),
+                        ("needsExecutionTool", b(cs.needs_execution_tool)),
+                        (
+                            "canBeInstantiatedOnlyOncePerProcess",
+                            b(cs.can_be_instantiated_only_once_per_process),
+                        ),
+                        ("canGetAndSetFMUState", b(cs.can_get_and_set_fmu_state)),
+                        ("canSerializeFMUState", b(cs.can_serialize_fmu_state)),
+                        (
+                            "providesDirectionalDerivatives",
+                            b(cs.provides_directional_derivative),
+                        ),
+                        ("providesAdjointDerivatives", "false"),
+                        (
+                            "canHandleVariableCommunicationStepSize",
+                            b(cs.can_handle_variable_communication_step_size),
+                        ),
+                        ("maxOutputDerivativeOrder", order.as_str()),
+                        ("providesIntermediateUpdate", "false"),
+                        ("mightReturnEarlyFromDoStep", "false"),
+                        ("hasEventMode", "false"),
+                    ])
+                    .write_empty()?;
+                self.write_units(w)?;
+                self.write_types_v3(w)?;
+                self.write_log_categories(w)?;
+                self.write_default_experiment(w)?;
+                self.write_variables_v3(w)?;
+                self.write_structure_v3(w)?;
+                w.create_element("Annotations").write_inner_content(|w| {
+                    w.create_element("Annotation")
+                        .with_attribute(("type", "hyperlpv"))
+                        .write_inner_content(|w| self.write_interface(w))?;
+                    Ok(())
+                })?;
+                Ok(())
+            })?;
+        Ok(())
+    }
+
+    fn write_types_v3(&self, w: &mut Writer<Vec<u8>>) -> std::io::Result<()> {
+        w.create_element("TypeDefinitions")
+            .write_inner_content(|w| {
+                for t in &self.types {
+                    let mut attrs =
+                        vec![("name", t.name.clone()), ("quantity", t.quantity.clone())];
+                    if let Some(u) = &t.unit {
+                        attrs.push(("unit", u.clone()));
+                    }
+                    if let Some(d) = &t.display_unit {
+                        attrs.push(("displayUnit", d.clone()));
+                    }
+                    if let Some(v) = t.min {
+                        attrs.push(("min", fmt_f(v)));
+                    }
+                    if let Some(v) = t.max {
+                        attrs.push(("max", fmt_f(v)));
+                    }
+                    w.create_element("Float64Type")
+                        .with_attributes(attrs.iter().map(|(k, v)| (*k, v.as_str())))
+                        .write_empty()?;
+                }
+                for t in &self.enum_types {
+                    w.create_element("EnumerationType")
+                        .with_attribute(("name", t.name.as_str()))
+                        .write_inner_content(|w| write_items(w, t))?;
+                }
+                Ok(())
+            })?;
+        Ok(())
+    }
+
+    fn write_variables_v3(&self, w: &mut Writer<Vec<u8>>) -> std::io::Result<()> {
+        w.create_element("ModelVariables")
+            .write_inner_content(|w| {
+                if let Some((name, vr, description)) = &self.independent {
+                    let vr = vr.to_string();
+                    w.create_element("Float64")
+                        .with_attributes([
+                            ("name", name.as_str()),
+                            ("valueReference", vr.as_str()),
+                            ("description", description.as_str()),
+                            ("causality", "independent"),
+                            ("variability", "continuous"),
+                        ])
+                        .write_empty()?;
+                }
+                for v in &self.variables {
+                    let mut attrs: Vec<(&str, String)> = vec![
+                        ("name", v.name.clone()),
+                        ("valueReference", v.value_reference.to_string()),
+                        ("description", v.description.clone()),
+                        ("causality", causality_name(v.causality).into()),
+                        ("variability", variability_name(v.variability).into()),
+                    ];
+                    if v.initial_exact {
+                        attrs.push(("initial", "exact".into()));
+                    }
+                    let tag = match &v.value {
+                        TypedValue::Real {
+                            declared_type,
+                            unit,
+                            min,
+                            max,
+                            start,
+                        } => {
+                            if let Some(t) = declared_type {
+                                attrs.push(("declaredType", t.clone()));
+                            }
+                            if let Some(u) = unit {
+                                attrs.push(("unit", u.clone()));
+                            }
+                            for (k, x) in [("min", min), ("max", max), ("start", start)] {
+                                if let Some(x) = x {
+                                    attrs.push((k, fmt_f(*x)));
+                                }
+                            }
+                            "Float64"
+                        }
+                        TypedValue::Integer { min, max, start } => {
+                            for (k, x) in [("min", min), ("max", max), ("start", start)] {
+                                if let Some(x) = x {
+                                    attrs.push((k, x.to_string()));
+                                }
+                            }
+                            "Int32"
+                        }
+                        TypedValue::Boolean { start } => {
+                            if let Some(x) = start {
+                                attrs.push(("start", x.to_string()));
+                            }
+                            "Boolean"
+                        }
+                        TypedValue::Enumeration {
+                            declared_type,
+                            min,
+                            max,
+                            start,
+                        } => {
+                            attrs.push(("declaredType", declared_type.clone()));
+                            for (k, x) in [("min", min), ("max", max), ("start", start)] {
+                                if let Some(x) = x {
+                                    attrs.push((k, x.to_string()));
+                                }
+                            }
+                            "Enumeration"
+                        }
+                    };
+                    w.create_element(tag)
+                        .with_attributes(attrs.iter().map(|(k, v)| (*k, v.as_str())))
+                        .write_empty()?;
+                }
+                Ok(())
+            })?;
+        Ok(())
+    }
+
+    /// FMI 3 ModelStructure: unknowns and their dependencies by value reference.
+    fn write_structure_v3(&self, w: &mut Writer<Vec<u8>>) -> std::io::Result<()> {
+        let vr = |index: usize| self.variables[index - 1].value_reference.to_string();
+        let unknowns =
+            |w: &mut Writer<Vec<u8>>, tag: &str, list: &[Unknown]| -> std::io::Result<()> {
+                for u in list {
+                    let r = vr(u.index);
+                    let deps = u
+                        .dependencies
+                        .as_ref()
+                        .map(|d| d.iter().map(|k| vr(*k)).collect::<Vec<_>>().join(" "));
+                    let mut e = w
+                        .create_element(tag)
+                        .with_attribute(("valueReference", r.as_str()));
+                    if let Some(d) = &deps {
+                        e = e.with_attribute(("dependencies", d.as_str()));
+                    }
+                    e.write_empty()?;
+                }
+                Ok(())
+            };
+        w.create_element("ModelStructure")
+            .write_inner_content(|w| {
+                unknowns(w, "Output", &self.outputs)?;
+                unknowns(w, "InitialUnknown", &self.initial_unknowns)
+            })?;
+        Ok(())
+    }
 }
 
 fn write_typed(w: &mut Writer<Vec<u8>>, value: &TypedValue) -> std::io::Result<()> {
@@ -565,10 +937,39 @@ fn write_typed(w: &mut Writer<Vec<u8>>, value: &TypedValue) -> std::io::Result<(
             }
             "Boolean"
         }
+        TypedValue::Enumeration {
+            declared_type,
+            min,
+            max,
+            start,
+        } => {
+            attrs.push(("declaredType", declared_type.clone()));
+            for (k, v) in [("min", min), ("max", max), ("start", start)] {
+                if let Some(v) = v {
+                    attrs.push((k, v.to_string()));
+                }
+            }
+            "Enumeration"
+        }
     };
     w.create_element(tag)
         .with_attributes(attrs.iter().map(|(k, v)| (*k, v.as_str())))
         .write_empty()?;
+    Ok(())
+}
+
+/// The `<Item>`s of an Enumeration type (both versions).
+fn write_items(w: &mut Writer<Vec<u8>>, t: &EnumOut) -> std::io::Result<()> {
+    for (name, value, description) in &t.items {
+        let v = value.to_string();
+        w.create_element("Item")
+            .with_attributes([
+                ("name", name.as_str()),
+                ("value", v.as_str()),
+                ("description", description.as_str()),
+            ])
+            .write_empty()?;
+    }
     Ok(())
 }
 
@@ -595,6 +996,7 @@ pub fn model_description(
     model: &ModelInfo,
     controller_bytes: &[u8],
     info: &GenerationInfo,
+    fmi_version: FmiVersion,
 ) -> String {
-    ModelDescription::new(model, controller_bytes, info).to_xml()
+    ModelDescription::new(model, controller_bytes, info, fmi_version).to_xml()
 }

@@ -3,27 +3,53 @@
 
 use quick_xml::escape::escape;
 
+use super::description::FmiVersion;
 use super::guid::{guid, sha256_hex};
 use super::model::ModelInfo;
 use super::models::MODELS;
-use super::variables::{Causality, VarType, INTERFACE_VERSION, UNITS};
+use super::variables::{enum_type, Causality, VarDef, VarType, INTERFACE_VERSION, UNITS};
 use crate::controller::ControllerFile;
 use crate::sim::fixture;
 
-/// documentation/index.html of `model`.
+/// The type of a variable as the documentation shows it: Real, Integer, Boolean, or
+/// `Enumeration Name (item = value, ...)`.
+pub fn type_text(v: &VarDef) -> String {
+    if let Some(t) = enum_type(v) {
+        let items: Vec<String> = t
+            .items
+            .iter()
+            .map(|i| format!("{} = {}", i.name, i.value))
+            .collect();
+        return format!("Enumeration {} ({})", t.name, items.join(", "));
+    }
+    match v.ty {
+        VarType::Real => "Real",
+        VarType::Integer => "Integer",
+        VarType::Boolean => "Boolean",
+    }
+    .to_string()
+}
+
+/// documentation/index.html of `model` in its FMI `version`'s FMU (the function names and
+/// the header differ).
 pub fn documentation(
     model: &ModelInfo,
     controller: &ControllerFile,
     controller_bytes: &[u8],
+    version: FmiVersion,
 ) -> String {
     use crate::model::rigid::{TRIM_ALPHA_DEG, TRIM_MACH, TRIM_VELOCITY_FT_S};
     let id = model.model_identifier;
+    let (p, fv) = match version {
+        FmiVersion::V2 => ("fmi2", "2.0"),
+        FmiVersion::V3 => ("fmi3", "3.0"),
+    };
     let mut h = String::new();
     h.push_str(&format!(
         "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>{id}</title>\n\
          <style>body{{font-family:sans-serif;max-width:60em;margin:auto}}table{{border-collapse:collapse}}\
          td,th{{border:1px solid #999;padding:2px 6px}}code,pre{{background:#f4f4f4}}</style></head><body>\n\
-         <h1>{id} (FMI 2.0 co-simulation)</h1>\n<p>{}</p>\n",
+         <h1>{id} (FMI {fv} co-simulation)</h1>\n<p><img src=\"../model.png\" alt=\"icon\" width=\"128\"></p>\n<p>{}</p>\n",
         escape(model.description)
     ));
     if fixture::is_fixture(controller) {
@@ -60,11 +86,7 @@ pub fn documentation(
                 <th>variability</th><th>unit</th><th>start</th><th>min</th><th>max</th><th>direct feedthrough from</th><th>description</th></tr>\n");
     let o = |v: Option<f64>| v.map_or(String::new(), |x| format!("{x}"));
     for v in model.variables {
-        let ty = match v.ty {
-            VarType::Real => "Real",
-            VarType::Integer => "Integer",
-            VarType::Boolean => "Boolean",
-        };
+        let ty = escape(type_text(v)).into_owned();
         let caus = match v.causality {
             Causality::Input => "input",
             Causality::Output => "output",
@@ -101,26 +123,39 @@ pub fn documentation(
                 .map_or(String::new(), |(d, f)| format!("{} (x {f})", escape(d)))
         ));
     }
-    h.push_str(
+    let access = match version {
+        FmiVersion::V2 => "fmi2GetReal/fmi2SetReal, fmi2GetInteger/fmi2SetInteger (also the Enumeration), fmi2GetBoolean/fmi2SetBoolean",
+        FmiVersion::V3 => "fmi3GetFloat64/fmi3SetFloat64, fmi3GetInt64/fmi3SetInt64 (the Enumeration), fmi3GetBoolean/fmi3SetBoolean",
+    };
+    let save = match version {
+        FmiVersion::V2 => "fmi2SetFMUstate",
+        FmiVersion::V3 => "fmi3SetFMUState",
+    };
+    h.push_str(&format!(
         "</table>\n<h2>Semantics</h2>\n<ul>\n\
-         <li>Inputs are held constant over a communication step (canInterpolateInputs = false); any positive step \
+         <li>Access: {access}.</li>\n\
+         <li>Inputs are held constant over a communication step (no input interpolation); any positive step \
          size is accepted (canHandleVariableCommunicationStepSize = true). The step is the exact zero-order-hold \
          solution, evaluated from matrix exponentials tabulated in temperature and interpolated with a rigorous \
          local error bound of 1e-12 (relative, in a balanced norm); see <code>hyperlpv::sim::zoh</code>.</li>\n\
-         <li>A call in a state where FMI 2.0 does not allow it, a NULL pointer or an unknown value reference: fmi2Error, \
+         <li>A call in a state where FMI {fv} does not allow it, a NULL pointer or an unknown value reference: {p}Error, \
          logged with the call, the state and the reason; nothing changes.</li>\n\
-         <li>A value outside [min, max] or non-finite: fmi2Discard, logged with the variable and the value; the value \
+         <li>A failure of the computation (e.g. a step size of 1e300): {p}Error and the Error state; {p}Reset or \
+         {save} of a state saved earlier recovers.</li>\n\
+         <li>A value outside [min, max] or non-finite: {p}Discard, logged with the variable and the value; the value \
          is not applied and the run goes on with the previous one.</li>\n\
-         <li>fmi2DoStep accepts a currentCommunicationPoint within 1e-9 max(1, |t|) of the FMU time and adopts it.</li>\n\
+         <li>{p}DoStep accepts a currentCommunicationPoint within 1e-9 max(1, |t|) of the FMU time and adopts it.</li>\n\
          <li>FMU states can be saved, restored and serialized (magic, version, length, checksum, GUID checked).</li>\n\
          <li>Outputs are recomputed from the current state and inputs whenever they are read.</li>\n\
          <li>The GUID is a hash of the variable table and of <code>resources/controller.json</code>, recomputed at \
-         fmi2Instantiate: a modified controller is refused.</li>\n</ul>\n",
-    );
+         instantiation: a modified controller is refused.</li>\n</ul>\n",
+    ));
     h.push_str(model.documentation_html);
-    h.push_str("<h2>C header</h2>\n<p><code>documentation/HypersonicLPV_fmi2.h</code> declares the exported functions \
-                (generated by cbindgen from the Rust declarations, when the packager found it beside the library); \
-                the official FMI 2.0 headers work as well.</p>\n</body></html>\n");
+    h.push_str(&format!(
+        "<h2>C header</h2>\n<p><code>documentation/HypersonicLPV_{p}.h</code> declares the exported functions \
+         (generated by cbindgen from the Rust declarations, when the packager found it beside the library); \
+         the official FMI {fv} headers work as well.</p>\n</body></html>\n"
+    ));
     h
 }
 
@@ -142,10 +177,10 @@ pub fn interface_markdown() -> String {
         ));
         for v in model.variables {
             m.push_str(&format!(
-                "| {} | {} | {:?} | {:?} | {:?} | {} | {} | {} | {} | {} |\n",
+                "| {} | {} | {} | {:?} | {:?} | {} | {} | {} | {} | {} |\n",
                 v.name,
                 v.vr,
-                v.ty,
+                type_text(v),
                 v.causality,
                 v.variability,
                 v.unit.unwrap_or("-"),
@@ -181,6 +216,8 @@ mod tests {
     #[test]
     fn degf_offset_is_zero_fahrenheit_in_kelvin() {
         let u = UNITS.iter().find(|u| u.name == "degF").unwrap();
-        assert!((u.offset - 459.67 * 5.0 / 9.0).abs() < 1e-6);
+        assert_eq!(u.offset, 459.67 * 5.0 / 9.0);
+        // 0 degF = 255.3722... K, and 32 degF = 273.15 K (within rounding)
+        assert!((u.factor * 32.0 + u.offset - 273.15).abs() < 1e-12);
     }
 }

@@ -12,6 +12,8 @@ pub mod description;
 #[cfg(feature = "cli")]
 pub mod documentation;
 pub mod guid;
+#[cfg(feature = "cli")]
+pub mod icon;
 pub mod model;
 pub mod models;
 #[cfg(feature = "cli")]
@@ -28,7 +30,7 @@ pub const LOG_CATEGORIES: &[(&str, &str)] = &[
     ("logStatusWarning", "Warnings"),
     (
         "logStatusDiscard",
-        "Refused input values (out of range or non-finite): fmi2Discard",
+        "Refused input values (out of range or non-finite): Discard",
     ),
     (
         "logStatusError",
@@ -38,7 +40,10 @@ pub const LOG_CATEGORIES: &[(&str, &str)] = &[
         "logStatusFatal",
         "Fatal errors (internal failures caught at the boundary)",
     ),
-    ("logCalls", "Every fmi2 call (debug)"),
+    (
+        "logCalls",
+        "Every call that succeeded, with its state (debug)",
+    ),
 ];
 
 /// DefaultExperiment (start, stop, step), docs/fmu.md §1.

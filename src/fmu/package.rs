@@ -1,12 +1,15 @@
 //! Packaging the FMUs: find (or build) the shared library, write one `.fmu` zip per model of
-//! the registry ([`crate::fmu::models::MODELS`]):
+//! the registry ([`crate::fmu::models::MODELS`]) and FMI version ([`FmiVersion`]):
 //!
 //! ```text
-//! modelDescription.xml                 generated from the model's variable table
-//! binaries/linux64/<id>.so             the cdylib (one library serves every model)
+//! modelDescription.xml                 generated from the model's variable table (2.0 or 3.0)
+//! model.png                            the icon, drawn by crate::fmu::icon
+//! binaries/<platform>/<id>.so          the cdylib (one library serves every model and both
+//!                                      versions); <platform> is linux64 (FMI 2), x86_64-linux (FMI 3)
 //! resources/controller.json            the controller file (its hash is in the GUID)
 //! documentation/index.html             variables, units, trim point, scope, use
-//! documentation/HypersonicLPV_fmi2.h   the cbindgen C header, when found beside the library
+//! documentation/HypersonicLPV_fmi<N>.h the cbindgen C header of the version, when found beside
+//!                                      the library
 //! ```
 //!
 //! The library comes from one of two routes: an installed `libhyperlpv_fmi.so` (given with
@@ -18,6 +21,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+pub use super::description::FmiVersion;
 use super::description::{model_description, GenerationInfo};
 use super::documentation::documentation;
 use super::model::ModelInfo;
@@ -28,8 +32,21 @@ use crate::error::{Error, Result};
 
 /// File name of the FMU library as cargo builds it.
 pub const LIBRARY_FILE: &str = "libhyperlpv_fmi.so";
-/// File name of the cbindgen C header.
+/// File name of the cbindgen C header (FMI 2; the library is found by this one).
 pub const HEADER_FILE: &str = "HypersonicLPV_fmi2.h";
+/// File name of the cbindgen C header of the FMI 3 functions (cbindgen writes it beside
+/// [`HEADER_FILE`]).
+pub const HEADER_FILE_FMI3: &str = "HypersonicLPV_fmi3.h";
+
+/// The C header of `version` for a library whose FMI 2 header is `fmi2_header`: the file of
+/// that version beside it, if present.
+pub fn version_header(fmi2_header: &Path, version: FmiVersion) -> Option<PathBuf> {
+    match version {
+        FmiVersion::V2 => Some(fmi2_header.to_path_buf()),
+        FmiVersion::V3 => Some(fmi2_header.with_file_name(HEADER_FILE_FMI3)),
+    }
+    .filter(|p| p.is_file())
+}
 
 /// The shared library to package, and its C header if one was found.
 #[derive(Debug, Clone)]
@@ -196,12 +213,25 @@ pub fn locate_library_from(
     ))
 }
 
-/// Default output of the primary FMU: `./target/fmu/<first model>.fmu` under the current
-/// directory.
-pub fn default_out() -> PathBuf {
-    PathBuf::from("target")
-        .join("fmu")
-        .join(format!("{}.fmu", MODELS[0].model_identifier))
+/// Default output of the primary FMU: `./target/fmu/<first model>.fmu` (FMI 2) and
+/// `./target/fmu/fmi3/<first model>.fmu` (FMI 3) under the current directory.
+pub fn default_out(version: FmiVersion) -> PathBuf {
+    let dir = PathBuf::from("target").join("fmu");
+    let dir = match version {
+        FmiVersion::V2 => dir,
+        FmiVersion::V3 => dir.join("fmi3"),
+    };
+    dir.join(format!("{}.fmu", MODELS[0].model_identifier))
+}
+
+/// Where the FMI 3 primary FMU goes when both versions are written and the FMI 2 one goes to
+/// `fmi2_primary`: `fmi3/` beside it, the same file name (the default layout).
+pub fn fmi3_beside(fmi2_primary: &Path) -> PathBuf {
+    let name = fmi2_primary
+        .file_name()
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(format!("{}.fmu", MODELS[0].model_identifier)));
+    fmi2_primary.with_file_name("fmi3").join(name)
 }
 
 /// Where each model's FMU goes: the first model at `primary`, the others beside it as
@@ -221,7 +251,7 @@ pub fn outputs(primary: &Path) -> Vec<(&'static ModelInfo, PathBuf)> {
         .collect()
 }
 
-/// Write one FMU zip (atomically: a temporary file renamed).
+/// Write one FMU zip of `version` (atomically: a temporary file renamed).
 pub fn write_fmu(
     model: &ModelInfo,
     out: &Path,
@@ -229,11 +259,22 @@ pub fn write_fmu(
     controller_bytes: &[u8],
     library: &Library,
     info: &GenerationInfo,
+    version: FmiVersion,
 ) -> Result<()> {
     use zip::write::SimpleFileOptions;
     let lib = std::fs::read(&library.path).map_err(|e| io_err(&library.path, e))?;
-    let hdr = match &library.header {
-        Some(h) => Some(std::fs::read(h).map_err(|e| io_err(h, e))?),
+    let header = library
+        .header
+        .as_deref()
+        .and_then(|h| version_header(h, version));
+    let hdr = match &header {
+        Some(h) => Some((
+            h.file_name()
+                .expect("a file")
+                .to_string_lossy()
+                .into_owned(),
+            std::fs::read(h).map_err(|e| io_err(h, e))?,
+        )),
         None => None,
     };
     if let Some(dir) = out.parent() {
@@ -248,23 +289,28 @@ pub fn write_fmu(
         .compression_method(zip::CompressionMethod::Deflated)
         .unix_permissions(0o644);
     let id = model.model_identifier;
+    let scratch = out
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
     let mut entries: Vec<(String, Vec<u8>)> = vec![
         (
             "modelDescription.xml".into(),
-            model_description(model, controller_bytes, info).into_bytes(),
+            model_description(model, controller_bytes, info, version).into_bytes(),
         ),
-        (format!("binaries/linux64/{id}.so"), lib),
+        ("model.png".into(), super::icon::model_png(scratch)?),
+        (format!("binaries/{}/{id}.so", version.platform_dir()), lib),
         (
             format!("resources/{CONTROLLER_FILE}"),
             controller_bytes.to_vec(),
         ),
         (
             "documentation/index.html".into(),
-            documentation(model, controller, controller_bytes).into_bytes(),
+            documentation(model, controller, controller_bytes, version).into_bytes(),
         ),
     ];
-    if let Some(h) = hdr {
-        entries.push((format!("documentation/{HEADER_FILE}"), h));
+    if let Some((name, h)) = hdr {
+        entries.push((format!("documentation/{name}"), h));
     }
     for (name, bytes) in entries {
         let o = if name.ends_with(".so") {
@@ -292,18 +338,27 @@ pub fn check_controller(bytes: &[u8]) -> Result<ControllerFile> {
     Ok(controller)
 }
 
-/// Package every model of the registry with `controller_bytes`; the first at `primary`, the
-/// others beside it. Returns the paths written.
+/// Package every model of the registry with `controller_bytes` as FMI `version` FMUs; the
+/// first at `primary`, the others beside it. Returns the paths written.
 pub fn package_all(
     primary: &Path,
     controller_bytes: &[u8],
     library: &Library,
     info: &GenerationInfo,
+    version: FmiVersion,
 ) -> Result<Vec<PathBuf>> {
     let controller = check_controller(controller_bytes)?;
     let mut written = Vec::new();
     for (model, out) in outputs(primary) {
-        write_fmu(model, &out, &controller, controller_bytes, library, info)?;
+        write_fmu(
+            model,
+            &out,
+            &controller,
+            controller_bytes,
+            library,
+            info,
+            version,
+        )?;
         written.push(out);
     }
     Ok(written)
@@ -365,7 +420,22 @@ mod tests {
         assert_eq!(o.len(), MODELS.len());
         assert_eq!(o[0].1, PathBuf::from("x/HypersonicLPV.fmu"));
         assert_eq!(o[1].1, PathBuf::from("x/HypersonicLPVController.fmu"));
-        assert_eq!(default_out(), PathBuf::from("target/fmu/HypersonicLPV.fmu"));
+        assert_eq!(
+            default_out(FmiVersion::V2),
+            PathBuf::from("target/fmu/HypersonicLPV.fmu")
+        );
+        assert_eq!(
+            default_out(FmiVersion::V3),
+            PathBuf::from("target/fmu/fmi3/HypersonicLPV.fmu")
+        );
+        assert_eq!(
+            fmi3_beside(&default_out(FmiVersion::V2)),
+            default_out(FmiVersion::V3)
+        );
+        assert_eq!(
+            fmi3_beside(Path::new("/x/y/My.fmu")),
+            PathBuf::from("/x/y/fmi3/My.fmu")
+        );
     }
 
     #[test]

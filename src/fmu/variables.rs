@@ -12,6 +12,12 @@ use super::model::{ModelError, Phase};
 /// Version of the variable interface (names, value references, types, units).
 pub const INTERFACE_VERSION: u32 = 1;
 
+/// Value reference of `time`, the independent variable FMI 3.0 requires in every
+/// modelDescription (FMI 3 value references are unique across all types; the tables use
+/// 0..299). FMI 2 does not declare it. fmi3GetFloat64 returns the FMU's time for it; it cannot
+/// be set.
+pub const TIME_VR: u32 = 1000;
+
 /// FMI base type of a variable.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum VarType {
@@ -154,15 +160,19 @@ pub struct UnitDef {
     pub display: Option<(&'static str, f64)>,
 }
 
-/// The units of both FMUs (docs/fmu.md §3): degF as K with factor 5/9 and offset 255.372222
-/// (0 degF = 459.67 * 5/9 K), ft as m with factor 0.3048 (exact by definition), rad with a
-/// deg display unit, Hz as s^-1.
+/// Offset of degF in K: 0 degF = 459.67 * 5/9 K (value_SI = 5/9 * value + offset), the
+/// double nearest to the exact value; written in full (shortest round-trip) precision.
+pub const DEG_F_OFFSET_K: f64 = 459.67 * 5.0 / 9.0;
+
+/// The units of both FMUs (docs/fmu.md §3): degF as K with factor 5/9 and offset
+/// [`DEG_F_OFFSET_K`], ft as m with factor 0.3048 (exact by definition), rad with a deg
+/// display unit, Hz as s^-1, and "1" for dimensionless ratios (all exponents zero).
 pub const UNITS: &[UnitDef] = &[
     UnitDef {
         name: "degF",
         base: &[("K", 1)],
         factor: 5.0 / 9.0,
-        offset: 255.372222,
+        offset: DEG_F_OFFSET_K,
         display: None,
     },
     UnitDef {
@@ -196,6 +206,13 @@ pub const UNITS: &[UnitDef] = &[
     UnitDef {
         name: "Hz",
         base: &[("s", -1)],
+        factor: 1.0,
+        offset: 0.0,
+        display: None,
+    },
+    UnitDef {
+        name: "1",
+        base: &[],
         factor: 1.0,
         offset: 0.0,
         display: None,
@@ -261,6 +278,58 @@ pub const TYPES: &[TypeDef] = &[
         max: Some(1.0),
     },
 ];
+
+/// One item of an Enumeration type.
+pub struct EnumItem {
+    /// Name (as in modelDescription.xml).
+    pub name: &'static str,
+    /// Its integer value (what fmi2Get/SetInteger and fmi3Get/SetInt64 carry).
+    pub value: i32,
+    /// Description shown by hosts.
+    pub description: &'static str,
+}
+
+/// An Enumeration type definition. A variable of the table is of this type when its type is
+/// [`VarType::Integer`] and its `declared_type` names an entry of [`ENUM_TYPES`]; FMI 2
+/// accesses it as Integer, FMI 3 as Int64.
+pub struct EnumTypeDef {
+    /// Name (as in modelDescription.xml).
+    pub name: &'static str,
+    /// The items, in value order.
+    pub items: &'static [EnumItem],
+}
+
+/// The Enumeration types: `Scheduling`, which controller drives the loop (the codes of
+/// [`crate::sim::Scheduling`]).
+pub const ENUM_TYPES: &[EnumTypeDef] = &[EnumTypeDef {
+    name: "Scheduling",
+    items: &[
+        EnumItem {
+            name: "LPV",
+            value: crate::sim::Scheduling::Lpv.code(),
+            description: "K(T), scheduled on the temperature input",
+        },
+        EnumItem {
+            name: "FrozenLow",
+            value: crate::sim::Scheduling::FrozenLow.code(),
+            description: "the controller frozen at the lower vertex T = 0 degF",
+        },
+        EnumItem {
+            name: "FrozenHigh",
+            value: crate::sim::Scheduling::FrozenHigh.code(),
+            description: "the controller frozen at the upper vertex T = 5000 degF",
+        },
+    ],
+}];
+
+/// The Enumeration type a variable is declared with, if any.
+pub fn enum_type(v: &VarDef) -> Option<&'static EnumTypeDef> {
+    if v.ty != VarType::Integer {
+        return None;
+    }
+    let name = v.declared_type?;
+    ENUM_TYPES.iter().find(|t| t.name == name)
+}
 
 /// The values of one instance's variables, in table order (outputs hold 0 here: a model
 /// computes them), with generic access by (type, value reference) and the range checks.

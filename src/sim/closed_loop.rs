@@ -93,7 +93,7 @@ impl Scheduling {
         }
     }
     /// The FMU integer code.
-    pub fn code(self) -> i32 {
+    pub const fn code(self) -> i32 {
         match self {
             Scheduling::Lpv => 0,
             Scheduling::FrozenLow => 1,

@@ -4,6 +4,8 @@
 //! variables of the other types: any value reference of those is unknown (fmi3Error), an
 //! empty call is OK. `nValues` must equal `nValueReferences` (every variable is a scalar).
 
+use hyperlpv::fmu::variables::TIME_VR;
+
 use super::types::*;
 use super::with;
 use crate::boundary::values::{
@@ -60,7 +62,8 @@ unsafe fn no_variables(
     }
 }
 
-/// fmi3GetFloat64.
+/// fmi3GetFloat64 (value reference [`TIME_VR`]: the independent variable `time`, the FMU's
+/// time).
 ///
 /// # Safety
 /// FMI 3.0 contract: `valueReferences` holds `nValueReferences` elements, `values` `nValues`.
@@ -77,13 +80,30 @@ pub unsafe extern "C" fn fmi3GetFloat64(
         if let Err(s) = scalar_count(inst, call, nValueReferences, nValues) {
             return s;
         }
+        let time = inst.time();
         get_values(
             inst,
             call,
             valueReferences,
             nValueReferences,
             values,
-            |m, v, o| m.get_real(v, o),
+            |m, v, o| {
+                if !v.contains(&TIME_VR) {
+                    return m.get_real(v, o);
+                }
+                let model_vrs: Vec<u32> = v.iter().copied().filter(|r| *r != TIME_VR).collect();
+                let mut got = vec![0.0; model_vrs.len()];
+                m.get_real(&model_vrs, &mut got)?;
+                let mut it = got.into_iter();
+                for (r, out) in v.iter().zip(o.iter_mut()) {
+                    *out = if *r == TIME_VR {
+                        time
+                    } else {
+                        it.next().expect("one value per model reference")
+                    };
+                }
+                Ok(())
+            },
             |v: &f64| *v,
         )
     })
@@ -163,6 +183,18 @@ pub unsafe extern "C" fn fmi3SetFloat64(
     with(instance, call, |inst| {
         if let Err(s) = scalar_count(inst, call, nValueReferences, nValues) {
             return s;
+        }
+        if nValueReferences > 0
+            && !valueReferences.is_null()
+            && std::slice::from_raw_parts(valueReferences, nValueReferences).contains(&TIME_VR)
+        {
+            return inst.refuse(
+                Error,
+                call,
+                &format!(
+                    "'time' (value reference {TIME_VR}) is the independent variable and cannot be set"
+                ),
+            );
         }
         set_values(
             inst,
