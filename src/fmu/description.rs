@@ -742,10 +742,16 @@ impl ModelDescription {
                 self.write_default_experiment(w)?;
                 self.write_variables_v3(w)?;
                 self.write_structure_v3(w)?;
+                // FMI 3 allows any content in an Annotation; the interface record is
+                // written as text (hosts such as fmi-sim 0.7.0 read Annotation as text only)
+                let text = format!(
+                    "interfaceVersion={} controllerFile={} controllerSha256={}",
+                    self.interface_version, self.controller_file, self.controller_sha256
+                );
                 w.create_element("Annotations").write_inner_content(|w| {
                     w.create_element("Annotation")
                         .with_attribute(("type", "hyperlpv"))
-                        .write_inner_content(|w| self.write_interface(w))?;
+                        .write_text_content(BytesText::new(&text))?;
                     Ok(())
                 })?;
                 Ok(())
@@ -822,7 +828,17 @@ impl ModelDescription {
                             if let Some(t) = declared_type {
                                 attrs.push(("declaredType", t.clone()));
                             }
-                            if let Some(u) = unit {
+                            // FMI 3: the unit of the declared type applies; written only
+                            // where it differs (never, for these tables)
+                            let type_unit = declared_type.as_ref().and_then(|t| {
+                                self.types
+                                    .iter()
+                                    .find(|d| &d.name == t)
+                                    .and_then(|d| d.unit.clone())
+                            });
+                            if let Some(u) =
+                                unit.as_ref().filter(|u| Some(*u) != type_unit.as_ref())
+                            {
                                 attrs.push(("unit", u.clone()));
                             }
                             for (k, x) in [("min", min), ("max", max), ("start", start)] {

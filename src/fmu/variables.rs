@@ -269,6 +269,7 @@ pub const TYPES: &[TypeDef] = &[
     real_type("Velocity", "Velocity", Some("ft/s"), None),
     real_type("Length", "Length", Some("ft"), None),
     real_type("Frequency", "Frequency", Some("Hz"), None),
+    real_type("DampingRatio", "DampingRatio", Some("1"), None),
     TypeDef {
         name: "Uncertainty",
         quantity: "Dimensionless",

@@ -79,7 +79,7 @@ pub static VARIABLES: &[VarDef] = &[
     output("controller_cmd", vr::CONTROLLER_CMD, Some("Angle"), Some("rad"), "u, the controller output", &["temperature"]),
     output("mode_frequency", vr::MODE_FREQUENCY, Some("Frequency"), Some("Hz"),
         "elastic-mode natural frequency at the current T and delta", &["temperature"]),
-    output("mode_damping", vr::MODE_DAMPING, None, Some("1"), "elastic-mode damping ratio at the current T and delta", &["temperature"]),
+    output("mode_damping", vr::MODE_DAMPING, Some("DampingRatio"), Some("1"), "elastic-mode damping ratio at the current T and delta", &["temperature"]),
     output("pitch_rate", vr::PITCH_RATE, Some("AngularVelocity"), Some("rad/s"), "q (perturbation)", &[]),
     output("pitch_angle", vr::PITCH_ANGLE, Some("Angle"), Some("rad"), "theta (perturbation)", &[]),
     output("velocity", vr::VELOCITY, Some("Velocity"), Some("ft/s"), "V (perturbation)", &[]),
