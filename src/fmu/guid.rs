@@ -80,14 +80,15 @@ mod tests {
 
     #[test]
     fn guid_definition_unchanged() {
-        // the values of the definition before the tables moved to src/fmu/models/
+        // pinned values of the definition (interface version 2: the Enumeration Scheduling and the
+        // unit of mode_damping changed the table, issue 14)
         assert_eq!(
             guid(&closed_loop::INFO, b"{}"),
-            "{0888d22d-c73e-e523-01d8-90a23233ecb0}"
+            "{ff717469-c565-8b4c-8930-3a8b6233e2ef}"
         );
         assert_eq!(
             guid(&controller::INFO, b"{}"),
-            "{427313d3-feed-b6c6-83ab-faf156678339}"
+            "{e9c756fb-87ef-ed1e-a000-0de501a43fa1}"
         );
     }
 }

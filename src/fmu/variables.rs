@@ -9,8 +9,9 @@
 
 use super::model::{ModelError, Phase};
 
-/// Version of the variable interface (names, value references, types, units).
-pub const INTERFACE_VERSION: u32 = 1;
+/// Version of the variable interface (names, value references, types, units). 2: `scheduling`
+/// became the Enumeration `Scheduling`, `mode_damping` got the unit "1" (issue 14).
+pub const INTERFACE_VERSION: u32 = 2;
 
 /// Value reference of `time`, the independent variable FMI 3.0 requires in every
 /// modelDescription (FMI 3 value references are unique across all types; the tables use
