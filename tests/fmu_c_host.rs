@@ -14,7 +14,7 @@ use std::sync::OnceLock;
 use hyperlpv::fmu::description::GenerationInfo;
 use hyperlpv::fmu::guid::guid;
 use hyperlpv::fmu::models::closed_loop;
-use hyperlpv::fmu::package::{build_library, workspace_root, write_fmu};
+use hyperlpv::fmu::package::{build_library, workspace_root, write_fmu, FmiVersion};
 use hyperlpv::sim::fixture::fixture_controller;
 
 struct Packaged {
@@ -38,7 +38,16 @@ fn packaged() -> &'static Packaged {
             version: "test".into(),
         };
         let fmu = out.join("HypersonicLPV.fmu");
-        write_fmu(&closed_loop::INFO, &fmu, &file, &bytes, &lib, &info).expect("package");
+        write_fmu(
+            &closed_loop::INFO,
+            &fmu,
+            &file,
+            &bytes,
+            &lib,
+            &info,
+            FmiVersion::V2,
+        )
+        .expect("package");
         // unzip
         let fmu_dir = out.join("HypersonicLPV");
         let _ = std::fs::remove_dir_all(&fmu_dir);
