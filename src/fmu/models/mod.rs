@@ -38,7 +38,7 @@ pub const T_RANGE: (f64, f64) = (0.0, 5000.0);
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::fmu::variables::{Causality, UNITS};
+    use crate::fmu::variables::{enum_type, Causality, VarType, ENUM_TYPES, TYPES, UNITS};
 
     #[test]
     fn value_references_unique_per_type_and_names_unique() {
@@ -50,6 +50,20 @@ mod tests {
                     assert!(!(a.ty == b.ty && a.vr == b.vr), "{} {}", a.name, b.name);
                 }
                 assert!(a.unit.is_none_or(|u| UNITS.iter().any(|d| d.name == u)));
+                // a declared type is a Real type for Reals, an Enumeration for Integers, whose
+                // range is its items'
+                if let Some(t) = a.declared_type {
+                    match a.ty {
+                        VarType::Real => assert!(TYPES.iter().any(|d| d.name == t), "{t}"),
+                        _ => {
+                            assert!(ENUM_TYPES.iter().any(|d| d.name == t), "{t}");
+                            let e = enum_type(a).unwrap();
+                            let lo = e.items.iter().map(|i| i.value).min().unwrap();
+                            let hi = e.items.iter().map(|i| i.value).max().unwrap();
+                            assert_eq!((a.min, a.max), (Some(lo.into()), Some(hi.into())));
+                        }
+                    }
+                }
                 for d in a.depends_on {
                     let dep = vars
                         .iter()
