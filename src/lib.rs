@@ -17,6 +17,7 @@
 //!   certificate [`sdp`];
 //! - [`design`]: the application layer of a synthesis run: design file, pipeline with
 //!   verification, controller-file export, summary [`sdp`];
+//! - [`certificate`]: a stored certificate (P, claim, margins) and its re-check on load;
 //! - [`controller`]: the controller file, the interface between synthesis, analysis and FMUs;
 //! - [`analysis`]: mixed real/complex mu bounds and sweeps [`sdp`];
 //! - [`sim`]: the closed-loop simulation core of the FMUs and the report;
@@ -37,6 +38,7 @@ pub mod model;
 pub use error::{Error, Result};
 #[cfg(feature = "sdp")]
 pub mod analysis;
+pub mod certificate;
 #[cfg(feature = "cli")]
 pub mod cli;
 pub mod controller;
