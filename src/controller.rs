@@ -8,13 +8,15 @@
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
+use crate::certificate::StoredCertificate;
 use crate::error::{Error, Result};
 use crate::lpv::{Channels, ParameterBox, VertexSystem};
 use crate::lti::linalg::{hcat, vcat};
 use crate::lti::StateSpace;
 
 /// Version of the controller-file schema. Bump on any incompatible change.
-pub const FORMAT_VERSION: u32 = 1;
+/// 2: the synthesis certificate (P and margins) replaces the bare `gamma_certified`.
+pub const FORMAT_VERSION: u32 = 2;
 
 /// A dense matrix as a list of rows (the JSON form).
 pub type Rows = Vec<Vec<f64>>;
@@ -127,10 +129,35 @@ pub struct Design {
     pub desired_damping: f64,
     /// `short_period` or `four_state`.
     pub rigid_synthesis_model: String,
-    /// Closed-loop pole disk radius in rad/s (`None`: no pole region).
+    /// Closed-loop pole disk radius in rad/s (`None`: no pole region). In the default
+    /// decoupled mode the disk is imposed after the gamma minimization, so the file's `gamma`
+    /// (gamma_opt) is the optimum WITHOUT the disk constraint (docs/synthesis.md §5).
     pub disk_radius_rad_s: Option<f64>,
     /// Back-off factor eps of the conditioning re-solve at (1 + eps) gamma_opt.
     pub backoff: f64,
+    /// Whether the file's `gamma` (gamma_opt) was minimized with the disk constraint. False in
+    /// the default decoupled mode: gamma_opt is then the optimum WITHOUT the disk (the
+    /// projection form cannot carry it, docs/synthesis.md §5); the controller itself meets the
+    /// disk, and gamma_certified is what it achieves.
+    pub gamma_opt_with_disk: bool,
+}
+
+/// The certificates the file carries (docs/controller-file.md §5). Every one present is
+/// re-checked by [`ControllerFile::validate`], i.e. by every reader.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Certificates {
+    /// The bounded-real certificate of the synthesis loop w -> z (the generalized plant of
+    /// each vertex closed with its vertex controller, `lft_lower`; P in the closed-loop
+    /// coordinates: plant states, then controller states). Its claim is gamma_certified.
+    /// Absent only in the test fixture (`crate::sim::fixture`), which proves nothing.
+    pub synthesis: Option<StoredCertificate>,
+}
+
+impl Certificates {
+    /// The certificates present, with the key they are stored under.
+    pub fn present(&self) -> Vec<(&'static str, &StoredCertificate)> {
+        self.synthesis.iter().map(|c| ("synthesis", c)).collect()
+    }
 }
 
 /// The whole controller file.
@@ -138,10 +165,9 @@ pub struct Design {
 pub struct ControllerFile {
     /// Schema version, [`FORMAT_VERSION`].
     pub format_version: u32,
-    /// gamma_opt, the synthesis LMI bound.
+    /// gamma_opt, the synthesis LMI bound (not a certificate; in the decoupled mode the
+    /// optimum without the disk constraint, [`Design::disk_radius_rad_s`]).
     pub gamma: f64,
-    /// The independently certified closed-loop LPV gamma (the only number called certified).
-    pub gamma_certified: f64,
     /// Parameter names (`["temperature"]` for the hypersonic design).
     pub parameter_names: Vec<String>,
     /// [lower, upper] per parameter.
@@ -158,11 +184,14 @@ pub struct ControllerFile {
     pub u_names: Vec<String>,
     /// The design choices the controller came from.
     pub design: Design,
+    /// The stored certificates, re-checked on every load.
+    pub certificates: Certificates,
 }
 
 impl ControllerFile {
     /// Parse and validate a controller file (format version, vertex count 2^n, shapes,
-    /// finiteness, vertex parameters at the box corners).
+    /// finiteness, vertex parameters at the box corners, and the f64 re-check of every stored
+    /// certificate).
     pub fn from_json(text: &str) -> Result<Self> {
         let f: ControllerFile = serde_json::from_str(text)
             .map_err(|e| Error::invalid("controller file", e.to_string()))?;
@@ -201,16 +230,11 @@ impl ControllerFile {
                 self.vertices.len(),
             ));
         }
-        for (name, v) in [
-            ("gamma", self.gamma),
-            ("gamma_certified", self.gamma_certified),
-        ] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(Error::invalid(
-                    name,
-                    format!("must be finite and positive, got {v}"),
-                ));
-            }
+        if !(self.gamma.is_finite() && self.gamma > 0.0) {
+            return Err(Error::invalid(
+                "gamma",
+                format!("must be finite and positive, got {}", self.gamma),
+            ));
         }
         for (i, v) in self.vertices.iter().enumerate() {
             // vertex i is the box corner whose bit k selects the upper bound of parameter k
@@ -223,7 +247,64 @@ impl ControllerFile {
             }
             self.vertex_controller(i)?;
         }
+        self.recheck_certificates()
+    }
+
+    /// The certified closed-loop LPV gamma: the claim of the synthesis certificate (`None`
+    /// for the test fixture, which carries no certificate). The one source of this number.
+    pub fn gamma_certified(&self) -> Option<f64> {
+        self.certificates
+            .synthesis
+            .as_ref()
+            .and_then(|c| c.claim.gamma())
+    }
+
+    /// Re-check every stored certificate in f64 on the systems rebuilt from this file
+    /// (docs/controller-file.md §5); the error names the certificate, the check and the vertex.
+    pub fn recheck_certificates(&self) -> Result<()> {
+        let fixture = crate::sim::fixture::is_fixture(self);
+        if self.certificates.synthesis.is_none() && !fixture {
+            return Err(Error::invalid(
+                "certificates.synthesis",
+                "missing: only the test fixture may come without a certificate",
+            ));
+        }
+        if let Some(c) = &self.certificates.synthesis {
+            if !matches!(c.claim, crate::certificate::Claim::BoundedReal { .. }) {
+                return Err(Error::invalid(
+                    "certificates.synthesis.claim",
+                    "must be bounded_real (the synthesis certificate proves gamma_certified)",
+                ));
+            }
+        }
+        for (key, cert) in self.certificates.present() {
+            let systems = self.certificate_systems(key)?;
+            cert.recheck(&systems)
+                .map_err(|e| prefix_field(&format!("certificates.{key}"), e))?;
+        }
         Ok(())
+    }
+
+    /// The systems the certificate stored under `key` is checked on, rebuilt from the file.
+    pub fn certificate_systems(&self, key: &str) -> Result<Vec<StateSpace>> {
+        match key {
+            "synthesis" => self.synthesis_closed_loops(),
+            _ => Err(Error::invalid(
+                "certificates",
+                format!("no systems known for a certificate `{key}`"),
+            )),
+        }
+    }
+
+    /// The vertex closed loops w -> z of the synthesis model: `lft_lower` of each vertex's
+    /// generalized plant with its controller (the loops the synthesis certificate was computed
+    /// on, docs/synthesis.md §7).
+    pub fn synthesis_closed_loops(&self) -> Result<Vec<StateSpace>> {
+        (0..self.vertices.len())
+            .map(|i| {
+                crate::lti::ops::lft_lower(&self.vertex_plant(i)?, &self.vertex_controller(i)?)
+            })
+            .collect()
     }
 
     /// The parameter box (names and bounds); refused when a parameter has no width.
@@ -305,6 +386,30 @@ impl ControllerFile {
         let cc = from_rows(&field("C"), &c.C, nu, nk)?;
         let d = from_rows(&field("D"), &c.D, nu, ny)?;
         StateSpace::new(a, b, cc, d)
+    }
+}
+
+/// Prefix the field of an error with where it sits in the file.
+fn prefix_field(prefix: &str, e: Error) -> Error {
+    match e {
+        Error::Invalid { field, reason } => Error::Invalid {
+            field: format!("{prefix}: {field}"),
+            reason,
+        },
+        Error::Dimension {
+            field,
+            expected,
+            got,
+        } => Error::Dimension {
+            field: format!("{prefix}: {field}"),
+            expected,
+            got,
+        },
+        Error::NonFinite { field, detail } => Error::NonFinite {
+            field: format!("{prefix}: {field}"),
+            detail,
+        },
+        other => other,
     }
 }
 

@@ -155,7 +155,7 @@ fn single_vertex_certificate_equals_hinf_norm() {
             "certificate {} vs hinf {h}",
             cert.gamma
         );
-        assert!(cert.min_eig_p > 0.0 && cert.max_eig_lmi.iter().all(|e| *e < 0.0));
+        assert!(cert.p_check.passes() && cert.vertex_checks.iter().all(|c| c.passes()));
     }
 }
 

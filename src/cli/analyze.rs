@@ -37,10 +37,26 @@ pub fn run(args: AnalyzeArgs) -> Result<()> {
         args.controller.display(),
         a.controller_order
     );
-    println!(
-        "gamma_certified = {:.6}   (synthesis LMI bound gamma_opt = {:.6})",
-        a.gamma_certified, a.gamma_opt
-    );
+    match (a.gamma_certified, &a.certified_loop) {
+        (Some(g), Some(l)) => {
+            println!(
+                "gamma_certified = {g:.6}   (synthesis LMI bound gamma_opt = {:.6})",
+                a.gamma_opt
+            );
+            println!("  certified (re-checked on load, for any T(t)) for: {l}");
+            println!(
+                "  smallest slack over the rounding allowance: {:.3e}",
+                a.certificate_min_slack.unwrap_or(f64::NAN)
+            );
+            println!(
+                "  everything below is checked at frozen temperatures only (frozen norms, mu, modes)"
+            );
+        }
+        _ => println!(
+            "gamma_certified: none (test fixture, no certificate; gamma_opt field = {:.6})",
+            a.gamma_opt
+        ),
+    }
     println!();
     println!(
         "{:>8} | {:>9} {:>9} {:>11} | {:>11} | {:>17} | {:>17}",

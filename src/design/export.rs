@@ -2,9 +2,10 @@
 //! the generalized plant at each vertex, the channel names and every design choice.
 
 use crate::controller::{
-    to_rows, ControllerFile, ControllerMatrices, Design, PlantRows, Vertex, FORMAT_VERSION,
+    to_rows, Certificates, ControllerFile, ControllerMatrices, Design, PlantRows, Vertex,
+    FORMAT_VERSION,
 };
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::interconnect::{FrozenPlant, GeneralizedPlant, U_NAMES, W_NAMES, Y_NAMES, Z_NAMES};
 use crate::synthesis::CertifiedDesign;
 
@@ -24,7 +25,19 @@ fn gp_rows(p: &FrozenPlant) -> PlantRows {
     }
 }
 
-/// The controller file of a certified design of `setup` on the plant `p`, validated.
+/// The words naming the loop the synthesis certificate is for (docs/synthesis.md §7).
+pub fn synthesis_loop_name(rigid_synthesis_model: &str) -> String {
+    format!(
+        "synthesis model w -> z (the generalized plant of docs/interconnection.md §2: \
+         {rigid_synthesis_model} rigid body, elastic mode, uncertainty and performance weights, \
+         closed with the vertex controller at each vertex)"
+    )
+}
+
+/// The controller file of a certified design of `setup` on the plant `p`, validated. The
+/// synthesis certificate is re-issued on the closed loops rebuilt from the file itself
+/// ([`ControllerFile::synthesis_closed_loops`]), which must reproduce the loops the
+/// certificate was computed on bit for bit.
 pub fn controller_file(
     setup: &DesignSetup,
     p: &GeneralizedPlant,
@@ -50,10 +63,9 @@ pub fn controller_file(
         })
         .collect();
     let names = |n: &[&str]| n.iter().map(|s| s.to_string()).collect();
-    let file = ControllerFile {
+    let mut file = ControllerFile {
         format_version: FORMAT_VERSION,
         gamma: syn.gamma_opt,
-        gamma_certified: design.certificate.gamma,
         parameter_names: vec![crate::model::elastic::TEMPERATURE.to_string()],
         parameter_bounds: vec![setup.temperature_range],
         vertices,
@@ -73,8 +85,19 @@ pub fn controller_file(
             rigid_synthesis_model: setup.plant.rigid.name().to_string(),
             disk_radius_rad_s: setup.options.disk_radius,
             backoff: setup.options.backoff,
+            gamma_opt_with_disk: syn.gamma_opt_with_disk,
         },
+        certificates: Certificates { synthesis: None },
     };
+    let loops = file.synthesis_closed_loops()?;
+    if loops != design.closed_loops {
+        return Err(Error::numerical(
+            "controller file",
+            "the closed loops rebuilt from the file differ from the certified ones",
+        ));
+    }
+    let name = synthesis_loop_name(setup.plant.rigid.name());
+    file.certificates.synthesis = Some(design.certificate.stored(&name, &loops)?);
     file.validate()?;
     Ok(file)
 }

@@ -11,7 +11,11 @@ pub fn summary(o: &RunOutcome) -> String {
     let mut t = String::new();
     let mut row = |k: &str, val: String| t.push_str(&format!("  {k:<44} {val}\n"));
     row(
-        "gamma_opt (synthesis LMI bound)",
+        if s.gamma_opt_with_disk {
+            "gamma_opt (synthesis LMI bound, with the disk)"
+        } else {
+            "gamma_opt (synthesis LMI bound, WITHOUT the disk)"
+        },
         format!("{:.6}", s.gamma_opt),
     );
     row(
@@ -20,7 +24,34 @@ pub fn summary(o: &RunOutcome) -> String {
     );
     row(
         "gamma_certified (closed-loop LMI, checked)",
-        format!("{:.6}", c.gamma),
+        format!("{:.6}  (SDP gamma {:.6})", c.gamma, c.gamma_sdp),
+    );
+    row(
+        "  certified for",
+        "synthesis model w -> z, any T(t) in the box".into(),
+    );
+    row(
+        "  P > 0: min eig / rounding allowance",
+        format!(
+            "{:.3e} / {:.3e}",
+            c.p_check.extreme_eig, c.p_check.allowance
+        ),
+    );
+    for (i, vc) in c.vertex_checks.iter().enumerate() {
+        row(
+            &format!("  vertex {i}: max eig / allowance (slack)"),
+            format!(
+                "{:.3e} / {:.3e}  ({:.3e})",
+                vc.extreme_eig,
+                vc.allowance,
+                vc.slack()
+            ),
+        );
+    }
+    row(
+        "  strict-slack re-solve",
+        c.strict_slack
+            .map_or("not needed".into(), |s| format!("slack s = {s:.3e}")),
     );
     row(
         "max frozen-T H-inf norm on the grid",

@@ -36,8 +36,10 @@ pub fn documentation(
         let order = controller.vertices[0].controller.A.len();
         h.push_str(&format!(
             "<p>Controller: order {order}, scheduled on {:?} over {:?}; synthesis bound gamma_opt = {:.6}, \
-             certified LPV gamma = {:.6}.</p>\n",
-            controller.parameter_names, controller.parameter_bounds, controller.gamma, controller.gamma_certified
+             certified LPV gamma = {:.6}: the L2 gain w -> z of the synthesis model (not of this FMU's loop), \
+             for any temperature trajectory; the certificate is re-checked when the FMU is instantiated.</p>\n",
+            controller.parameter_names, controller.parameter_bounds, controller.gamma,
+            controller.gamma_certified().unwrap_or(f64::NAN)
         ));
     }
     h.push_str(&format!(

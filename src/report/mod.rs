@@ -282,7 +282,10 @@ pub fn generate(dir: &Path, sl: &ScheduledLoop, a: &Analysis) -> Result<Summary>
     rows.push(SummaryRow {
         item: "LPV gamma (robust performance)".into(),
         seed: seed::GAMMA.to_string(),
-        this_project: format!("{:.4} certified ({:.4} synthesis bound)", a.gamma_certified, a.gamma_opt),
+        this_project: match a.gamma_certified {
+            Some(g) => format!("{g:.4} certified for the synthesis model w -> z ({:.4} synthesis bound)", a.gamma_opt),
+            None => "not certified (test fixture)".into(),
+        },
         note: "different rigid body and B_e, C_e (unpublished in the seed); the 5 % frequency channel alone has open-loop gain 0.05 i/|r| ~ 2 at the hot vertex".into(),
     });
     let last = a.temperatures.len() - 1;

@@ -4,14 +4,15 @@
 //! without running the SDP synthesis: a small hand-built LPV controller (order 4) with a
 //! temperature-dependent fast filter (400 -> 900 rad/s) and a band-pass tuned to the elastic
 //! mode, whose gains are small enough that the loop stays stable over the temperature range
-//! (checked in the tests). Its `design.rigid_synthesis_model` is [`FIXTURE_MARK`] and its
-//! `gamma` fields are set to `f64::MAX` ("no certificate"); the FMU documentation says
+//! (checked in the tests). Its `design.rigid_synthesis_model` is [`FIXTURE_MARK`], its
+//! `gamma` is set to `f64::MAX` and it carries no certificate; the FMU documentation says
 //! "TEST FIXTURE" whenever it is packaged with it.
 
 use nalgebra::DMatrix;
 
 use crate::controller::{
-    to_rows, ControllerFile, ControllerMatrices, Design, PlantRows, Vertex, FORMAT_VERSION,
+    to_rows, Certificates, ControllerFile, ControllerMatrices, Design, PlantRows, Vertex,
+    FORMAT_VERSION,
 };
 
 /// Marker stored in `design.rigid_synthesis_model` of the fixture.
@@ -70,7 +71,6 @@ pub fn fixture_controller() -> ControllerFile {
     ControllerFile {
         format_version: FORMAT_VERSION,
         gamma: f64::MAX,
-        gamma_certified: f64::MAX,
         parameter_names: vec!["temperature".to_string()],
         parameter_bounds: vec![[0.0, 5000.0]],
         vertices: vec![vertex(0.0, 400.0, 17.6449), vertex(5000.0, 900.0, 12.3949)],
@@ -91,7 +91,9 @@ pub fn fixture_controller() -> ControllerFile {
             rigid_synthesis_model: FIXTURE_MARK.to_string(),
             disk_radius_rad_s: None,
             backoff: 0.0,
+            gamma_opt_with_disk: false,
         },
+        certificates: Certificates { synthesis: None },
     }
 }
 

@@ -220,8 +220,14 @@ pub struct Analysis {
     pub frozen_hinf: Vec<f64>,
     /// The synthesis LMI bound (not a certificate).
     pub gamma_opt: f64,
-    /// The independently certified LPV gamma from the controller file.
-    pub gamma_certified: f64,
+    /// The certified LPV gamma: the claim of the file's synthesis certificate, re-checked in
+    /// f64 when the file was opened (`None` for the test fixture, which has no certificate).
+    /// It holds for `certified_loop` only.
+    pub gamma_certified: Option<f64>,
+    /// The loop gamma_certified is proven for (the synthesis model w -> z), in words.
+    pub certified_loop: Option<String>,
+    /// The smallest slack of the re-checked certificate over its rounding allowances.
+    pub certificate_min_slack: Option<f64>,
     /// Least-damped closed-loop mode in the structural band (1-5 Hz) of the physical loop
     /// (full rigid body + elastic mode + K(T)), per temperature; NaN if none.
     pub closed_loop_mode_hz: Vec<f64>,
@@ -261,7 +267,19 @@ pub fn analyze(
         mu_peak_frequency_rad_s: Vec::with_capacity(nt),
         frozen_hinf: sl.frozen_hinf(&opts.temperatures)?,
         gamma_opt: sl.file.gamma,
-        gamma_certified: sl.file.gamma_certified,
+        gamma_certified: sl.file.gamma_certified(),
+        certified_loop: sl
+            .file
+            .certificates
+            .synthesis
+            .as_ref()
+            .map(|c| c.loop_name.clone()),
+        certificate_min_slack: sl
+            .file
+            .certificates
+            .synthesis
+            .as_ref()
+            .map(|c| c.min_slack()),
         closed_loop_mode_hz: Vec::with_capacity(nt),
         closed_loop_damping: Vec::with_capacity(nt),
         open_loop_mode_hz: Vec::with_capacity(nt),

@@ -178,6 +178,10 @@ pub enum SynthesisMethod {
 pub struct Synthesis {
     /// The synthesis LMI bound (minimum gamma); NOT a certified number.
     pub gamma_opt: f64,
+    /// Whether `gamma_opt` was minimized with the disk constraint (joint change-of-variables
+    /// minimization with a disk). In the default decoupled mode it is not: gamma_opt is the
+    /// optimum WITHOUT the pole region (docs/synthesis.md §5).
+    pub gamma_opt_with_disk: bool,
     /// The gamma the back-off solve was run at, `(1 + eps) gamma_opt` (synthesis bound).
     pub gamma_backoff: f64,
     /// The achieved `t` of the back-off problem.
@@ -246,6 +250,7 @@ pub fn synthesize(
     solves.extend(b.solves);
     Ok(Synthesis {
         gamma_opt: gamma.gamma_opt,
+        gamma_opt_with_disk: joint_gamma_min && opts.disk_radius.is_some(),
         gamma_backoff: b.gamma,
         t_backoff: b.t,
         x: b.x,
@@ -299,8 +304,16 @@ pub fn synthesize_and_certify(
         },
     )?;
     log(&format!(
-        "certificate: gamma_certified = {:.6} ({} after {} iterations, {:.2} s)",
-        cert.gamma, cert.solve.status, cert.solve.iterations, cert.solve.solve_time_s
+        "certificate: gamma_certified = {:.6} ({} after {} iterations, {:.2} s); smallest slack \
+         over the rounding allowance {:.3e}{}",
+        cert.gamma,
+        cert.solve.status,
+        cert.solve.iterations,
+        cert.solve.solve_time_s,
+        cert.min_slack(),
+        cert.strict_slack.map_or(String::new(), |s| format!(
+            " (re-solved with strict slack {s:.3e})"
+        ))
     ));
     Ok(CertifiedDesign {
         synthesis: syn,
@@ -345,8 +358,8 @@ mod tests {
             "{}",
             c.gamma
         );
-        assert!(c.min_eig_p > 0.0);
-        assert!(c.max_eig_lmi[0] < 0.0);
+        assert!(c.p_check.passes() && c.vertex_checks[0].passes(), "{c:?}");
+        assert!(c.min_slack() > 0.0);
     }
 
     #[test]
