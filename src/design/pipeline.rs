@@ -141,12 +141,15 @@ fn verify(
                 ),
             ));
         }
-        if g.hinf > gc * (1.0 + 1e-6) {
+        // the whole bracket must sit below the bound (docs/synthesis.md §8): a norm that did
+        // not converge is reported with its bracket, never passed on its lower end
+        if g.hinf_upper > gc * (1.0 + 1e-6) {
             return Err(Error::numerical(
                 "verification",
                 format!(
-                    "frozen H-infinity norm {} at T = {} exceeds gamma_certified {gc}",
-                    g.hinf, g.theta[0]
+                    "frozen H-infinity norm in [{}, {}] at T = {} is not proven below \
+                     gamma_certified {gc}",
+                    g.hinf, g.hinf_upper, g.theta[0]
                 ),
             ));
         }

@@ -5,7 +5,10 @@
 //! `H(gamma) = [A + B R^-1 D^T C,  B R^-1 B^T;  -C^T (I + D R^-1 D^T) C,  -(A + B R^-1 D^T C)^T]`,
 //! `R = gamma^2 I - D^T D`. A lower bound attained at a known frequency is raised to the
 //! peak of sigma_max between consecutive crossings until `H((1 + 2 rtol) lb)` has no
-//! imaginary eigenvalue, giving `lb <= ||G||_inf <= (1 + 2 rtol) lb`. A sweep is for plots only.
+//! imaginary eigenvalue, giving `lb <= ||G||_inf <= (1 + 2 rtol) lb`. When the iteration ends
+//! otherwise (no trial frequency improves, or 100 iterations), the result says so
+//! ([`HinfStatus`]) and carries the bracket it can prove (docs/analysis.md §1). A sweep is for
+//! plots only.
 
 use nalgebra::{Complex, DMatrix};
 
@@ -17,14 +20,48 @@ use crate::error::{Error, Result};
 /// Default relative tolerance of [`hinf_norm`] (docs/analysis.md §1).
 pub const HINF_RTOL: f64 = 1e-6;
 
-/// Result of [`hinf_norm`].
+/// How the iteration of [`hinf_norm`] ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum HinfStatus {
+    /// `H((1 + 2 rtol) lb)` has no imaginary eigenvalue: `upper = (1 + 2 rtol) value`.
+    Converged,
+    /// Near-axis eigenvalues remained at which no trial frequency raised the lower bound
+    /// (spurious, or a crossing the test cannot resolve): `upper` is the smallest of the
+    /// enlarged levels `lb (1 + 2 rtol 10^k)`, k = 1..6, whose Hamiltonian has no imaginary
+    /// eigenvalue, or infinite if none.
+    NoImprovement,
+    /// 100 iterations without convergence; `upper` found as for `NoImprovement`.
+    IterationLimit,
+}
+
+/// Result of [`hinf_norm`]: a bracket `value <= ||G||_inf <= upper`, typed by how it ended.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HinfNorm {
-    /// `sigma_max(G(j w_peak))`, within relative `2 rtol` below the true norm.
+    /// The lower bound `sigma_max(G(j w_peak))` (attained, so never above the true norm).
     pub value: f64,
+    /// The upper bound (docs on [`HinfStatus`]); `(1 + 2 rtol) value` when converged.
+    pub upper: f64,
     /// Frequency (rad/s) where `value` is attained; `f64::INFINITY` when the supremum is
     /// `sigma_max(D)` approached as `w -> inf`; 0 for a static gain.
     pub peak_frequency_rad_s: f64,
+    /// How the iteration ended.
+    pub status: HinfStatus,
+}
+
+impl HinfNorm {
+    /// Whether the bracket closed to the requested tolerance.
+    pub fn converged(&self) -> bool {
+        self.status == HinfStatus::Converged
+    }
+
+    fn exact(value: f64, peak_frequency_rad_s: f64) -> Self {
+        HinfNorm {
+            value,
+            upper: value,
+            peak_frequency_rad_s,
+            status: HinfStatus::Converged,
+        }
+    }
 }
 
 /// Largest singular value of `G(j w)`; `w = inf` gives `sigma_max(D)`.
@@ -66,10 +103,7 @@ pub fn hinf_norm(sys: &StateSpace, rtol: f64) -> Result<HinfNorm> {
     let n = sys.nx();
     let sd = sigma_max_at(sys, f64::INFINITY)?;
     if n == 0 {
-        return Ok(HinfNorm {
-            value: sd,
-            peak_frequency_rad_s: 0.0,
-        });
+        return Ok(HinfNorm::exact(sd, 0.0));
     }
     let sa = sys.spectral_abscissa();
     if sa.is_nan() || sa >= -instability_margin(&sys.a) {
@@ -109,17 +143,20 @@ pub fn hinf_norm(sys: &StateSpace, rtol: f64) -> Result<HinfNorm> {
             }
         }
         if lb == 0.0 {
-            return Ok(HinfNorm {
-                value: 0.0,
-                peak_frequency_rad_s: 0.0,
-            });
+            return Ok(HinfNorm::exact(0.0, 0.0));
         }
     }
+    let mut status = HinfStatus::IterationLimit;
     for _iter in 0..100 {
         let gamma = (1.0 + 2.0 * rtol) * lb;
         let mut ws = imaginary_eigenfrequencies(sys, gamma)?;
         if ws.is_empty() {
-            break;
+            return Ok(HinfNorm {
+                value: lb,
+                upper: gamma,
+                peak_frequency_rad_s: wpk,
+                status: HinfStatus::Converged,
+            });
         }
         ws.sort_by(f64::total_cmp);
         let mut trial: Vec<f64> = ws.windows(2).map(|p| 0.5 * (p[0] + p[1])).collect();
@@ -133,13 +170,25 @@ pub fn hinf_norm(sys: &StateSpace, rtol: f64) -> Result<HinfNorm> {
             }
         }
         if !improved {
-            // Only spurious (numerically near-axis) eigenvalues remain: gamma is an upper bound.
+            // Only near-axis eigenvalues that no evaluation confirms remain: not a proof that
+            // gamma bounds the norm, so look for a level that does.
+            status = HinfStatus::NoImprovement;
+            break;
+        }
+    }
+    let mut upper = f64::INFINITY;
+    for k in 1..=6 {
+        let gamma = lb * (1.0 + 2.0 * rtol * 10f64.powi(k));
+        if imaginary_eigenfrequencies(sys, gamma)?.is_empty() {
+            upper = gamma;
             break;
         }
     }
     Ok(HinfNorm {
         value: lb,
+        upper,
         peak_frequency_rad_s: wpk,
+        status,
     })
 }
 
@@ -431,6 +480,33 @@ mod tests {
             );
             assert!(h.value >= sweep * (1.0 - 2e-6) && rel(h.value, sweep) <= 1e-4);
         }
+    }
+
+    #[test]
+    fn near_axis_mode_ends_early_and_reports_the_bracket() {
+        // 1/(s + 1) (norm 1 at w = 0) beside a mode of damping 1e-7 with tiny gain (peak
+        // 1e-9 / 2e-7 = 0.005): at gamma ~ 1 the Hamiltonian keeps eigenvalues next to that
+        // pole, at |Re| = 1e-7 |lambda|, inside the imaginary-axis test, and sigma there is
+        // far below 1, so no trial frequency improves and the loop exits early. The result
+        // must say so and give a bracket that holds the true norm 1.
+        let lag = TransferFunction::new(vec![1.0], vec![1.0, 1.0])
+            .unwrap()
+            .to_ss()
+            .unwrap();
+        let mode = second_order(1e-9, 3.0, 1e-7);
+        let g = append(&lag, &mode);
+        let h = hinf_norm(&g, HINF_RTOL).unwrap();
+        eprintln!("near-axis case: {h:?}");
+        assert_eq!(h.status, HinfStatus::NoImprovement, "{h:?}");
+        assert!(!h.converged());
+        assert!(rel(h.value, 1.0) < 1e-12 && h.value <= 1.0 + 1e-15, "{h:?}");
+        assert!(h.upper >= 1.0, "{h:?}");
+        // the same lag alone converges, with the bracket (1 + 2 rtol)
+        let h = hinf_norm(&lag, HINF_RTOL).unwrap();
+        assert!(
+            h.converged() && h.upper == (1.0 + 2.0 * HINF_RTOL) * h.value,
+            "{h:?}"
+        );
     }
 
     #[test]

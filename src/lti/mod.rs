@@ -14,7 +14,7 @@ pub mod tf;
 
 pub use balance::{balanced_realization, state_scaling};
 pub use expm::{expm, zoh};
-pub use hinf::{hinf_norm, sigma_max_at, sigma_sweep, HinfNorm, HINF_RTOL};
+pub use hinf::{hinf_norm, sigma_max_at, sigma_sweep, HinfNorm, HinfStatus, HINF_RTOL};
 pub use lyap::{controllability_gramian, lyap, observability_gramian};
 pub use modes::{modes, modes_of, Mode};
 pub use ops::{

@@ -119,11 +119,12 @@ impl ScheduledLoop {
         BlockStructure::new(blocks)
     }
 
-    /// Frozen-T closed-loop H-infinity norms (Hamiltonian method, relative tolerance 1e-6).
-    pub fn frozen_hinf(&self, temps: &[f64]) -> Result<Vec<f64>> {
+    /// Frozen-T closed-loop H-infinity norms (Hamiltonian method, relative tolerance 1e-6),
+    /// each a typed bracket ([`crate::lti::HinfNorm`]).
+    pub fn frozen_hinf(&self, temps: &[f64]) -> Result<Vec<crate::lti::HinfNorm>> {
         temps
             .iter()
-            .map(|&t| Ok(hinf_norm(&self.closed_loop_at(&[t])?, HINF_RTOL)?.value))
+            .map(|&t| hinf_norm(&self.closed_loop_at(&[t])?, HINF_RTOL))
             .collect()
     }
 
@@ -216,8 +217,12 @@ pub struct Analysis {
     pub mu_lower_peak: Vec<f64>,
     /// Frequency (rad/s) of the upper-bound peak.
     pub mu_peak_frequency_rad_s: Vec<f64>,
-    /// Frozen-T closed-loop H-infinity norm (w -> z), Hamiltonian method, rtol 1e-6.
+    /// Frozen-T closed-loop H-infinity norm (w -> z), Hamiltonian method, rtol 1e-6: the lower
+    /// end of the bracket.
     pub frozen_hinf: Vec<f64>,
+    /// The upper end of that bracket (`(1 + 2e-6)` times the lower end when converged; a
+    /// non-converged norm is also listed in `notes`).
+    pub frozen_hinf_upper: Vec<f64>,
     /// The synthesis LMI bound (not a certificate).
     pub gamma_opt: f64,
     /// The certified LPV gamma: the claim of the file's synthesis certificate, re-checked in
@@ -260,12 +265,14 @@ pub fn analyze(
     let rigid = model.rigid(crate::model::RigidModel::Full)?;
     let elastic = model.elastic()?;
     let nt = opts.temperatures.len();
+    let hinf = sl.frozen_hinf(&opts.temperatures)?;
     let mut a = Analysis {
         temperatures: opts.temperatures.clone(),
         mu_upper_peak: Vec::with_capacity(nt),
         mu_lower_peak: Vec::with_capacity(nt),
         mu_peak_frequency_rad_s: Vec::with_capacity(nt),
-        frozen_hinf: sl.frozen_hinf(&opts.temperatures)?,
+        frozen_hinf: hinf.iter().map(|h| h.value).collect(),
+        frozen_hinf_upper: hinf.iter().map(|h| h.upper).collect(),
         gamma_opt: sl.file.gamma,
         gamma_certified: sl.file.gamma_certified(),
         certified_loop: sl
@@ -285,7 +292,18 @@ pub fn analyze(
         open_loop_mode_hz: Vec::with_capacity(nt),
         open_loop_damping: Vec::with_capacity(nt),
         controller_order: sl.controller.order(),
-        notes: Vec::new(),
+        notes: opts
+            .temperatures
+            .iter()
+            .zip(&hinf)
+            .filter(|(_, h)| !h.converged())
+            .map(|(t, h)| {
+                format!(
+                    "T = {t} degF: frozen H-infinity norm not converged ({:?}): bracket [{}, {}]",
+                    h.status, h.value, h.upper
+                )
+            })
+            .collect(),
         sweeps: Vec::with_capacity(nt),
     };
     let sweeps = parallel_sweeps(sl, opts, &mut progress)?;

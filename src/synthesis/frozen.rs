@@ -9,8 +9,12 @@ use crate::error::Result;
 pub struct FrozenPoint {
     /// The frozen parameter values (degF for temperature).
     pub theta: Vec<f64>,
-    /// Closed-loop H-infinity norm (w to z) at the frozen parameter.
+    /// Closed-loop H-infinity norm (w to z) at the frozen parameter: the lower end of the
+    /// bracket of [`crate::lti::hinf_norm`].
     pub hinf: f64,
+    /// The upper end of that bracket (what a check against a bound must use); infinite when
+    /// the iteration did not converge and no level could be proven.
+    pub hinf_upper: f64,
     /// Frequency (rad/s) at which the H-infinity norm is attained.
     pub peak_frequency_rad_s: f64,
     /// Largest real part of the closed-loop poles.
@@ -33,15 +37,16 @@ where
             let p = plant_at(th)?;
             let cl = closed_loop(&p, &controller.at(th)?)?;
             let sa = cl.spectral_abscissa();
-            let (h, w) = if sa < 0.0 {
+            let (h, hu, w) = if sa < 0.0 {
                 let r = crate::lti::hinf::hinf_norm(&cl, 1e-6)?;
-                (r.value, r.peak_frequency_rad_s)
+                (r.value, r.upper, r.peak_frequency_rad_s)
             } else {
-                (f64::INFINITY, f64::NAN)
+                (f64::INFINITY, f64::INFINITY, f64::NAN)
             };
             Ok(FrozenPoint {
                 theta: th.clone(),
                 hinf: h,
+                hinf_upper: hu,
                 peak_frequency_rad_s: w,
                 spectral_abscissa: sa,
             })
