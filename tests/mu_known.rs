@@ -43,7 +43,8 @@ fn sigma_max(m: &CMatrix) -> f64 {
 fn bounds(s: &BlockStructure, m: &CMatrix) -> (f64, f64) {
     let u = mu_upper(s, m, &MuUpperOptions::default()).unwrap();
     let e = verify_upper(s, m, u.beta, &u.d, &u.g).unwrap();
-    assert!(e <= 0.0, "certificate fails: {e}");
+    assert!(e.passes(), "certificate fails: {e:?}");
+    assert!(u.slack() > 0.0 && (u.slack() - e.slack()).abs() <= e.allowance);
     let l = mu_lower(s, m, None, &MuLowerOptions::default()).unwrap();
     if l.value > 0.0 {
         let nd = s.structured_norm(&l.delta, 1e-12).unwrap();
@@ -306,7 +307,7 @@ fn random_batch(seed: u64, count: usize) {
             m = m.map(|z| C::new(z.re, 0.0));
         }
         let u = mu_upper(&s, &m, &opts).unwrap();
-        assert!(u.lmi_max_eig <= 0.0 && u.d_min_eig > 0.0);
+        assert!(u.lmi_max_eig < -u.lmi_allowance && u.d_min_eig > u.d_allowance);
         let l = mu_lower(&s, &m, None, &MuLowerOptions::default()).unwrap();
         assert!(
             l.value <= u.beta * (1.0 + 1e-9),
@@ -378,9 +379,11 @@ fn bad_input_is_refused_with_named_fields() {
     m[(1, 2)] = C::new(f64::NAN, 0.0);
     let e = mu_lower(&s, &m, None, &MuLowerOptions::default()).unwrap_err();
     assert!(e.to_string().contains("non-finite"), "{e}");
-    // the zero matrix has mu = 0
+    // the zero matrix has mu = 0; a strict certificate (-beta^2 D below minus the rounding
+    // allowance) needs beta > 0, and the verifier's smallest step raises beta^2 from 0 by
+    // 2e-15 lambda_min(D), so beta = 4.5e-8
     let u = mu_upper(&s, &CMatrix::zeros(2, 3), &MuUpperOptions::default()).unwrap();
-    assert!(u.beta <= 1e-12, "{}", u.beta);
+    assert!(u.beta <= 1e-7 && u.slack() > 0.0, "{}", u.beta);
 }
 
 /// The lower-bound stop of the upper bound: with mixed blocks (where the D-G iteration takes
@@ -401,7 +404,9 @@ fn lower_bound_stop_keeps_the_bound_within_gap_tol() {
         let full = mu_upper(&s, &m, &opts).unwrap();
         let l = mu_lower(&s, &m, None, &MuLowerOptions::default()).unwrap();
         let with = mu_upper_warm(&s, &m, None, Some(l.value), &opts).unwrap();
-        assert!(verify_upper(&s, &m, with.beta, &with.d, &with.g).unwrap() <= 0.0);
+        assert!(verify_upper(&s, &m, with.beta, &with.d, &with.g)
+            .unwrap()
+            .passes());
         assert!(with.beta >= l.value * (1.0 - 1e-12));
         assert!(with.sdp_solves <= full.sdp_solves);
         if with.sdp_solves < full.sdp_solves {
@@ -418,8 +423,56 @@ fn lower_bound_stop_keeps_the_bound_within_gap_tol() {
         // A wrong (too high) lower bound: immediate stop, still a verified upper bound.
         let wrong = mu_upper_warm(&s, &m, None, Some(10.0 * full.beta), &opts).unwrap();
         assert_eq!(wrong.sdp_solves, 0);
-        assert!(verify_upper(&s, &m, wrong.beta, &wrong.d, &wrong.g).unwrap() <= 0.0);
+        assert!(verify_upper(&s, &m, wrong.beta, &wrong.d, &wrong.g)
+            .unwrap()
+            .passes());
         assert!(wrong.beta >= full.beta * (1.0 - 1e-9));
     }
     assert!(stopped_early > 0, "the stop never triggered");
+}
+
+/// The verifier refuses what cannot be a certificate: a beta below a known mu (whatever the
+/// scalings), a D without the block structure, and a G on a complex block.
+#[test]
+fn verifier_rejects_a_beta_below_mu_and_unstructured_scalings() {
+    setup();
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    // one full complex block: mu = sigma_max exactly
+    let s = BlockStructure::new(vec![Block::full(3, 3)]).unwrap();
+    let m = rand_c(&mut rng, 3, 3);
+    let mu = sigma_max(&m);
+    let u = mu_upper(&s, &m, &MuUpperOptions::default()).unwrap();
+    assert!(verify_upper(&s, &m, u.beta, &u.d, &u.g).unwrap().passes());
+    for beta in [0.999 * mu, 0.9 * mu] {
+        for (d, g) in [
+            (u.d.clone(), u.g.clone()),
+            (CMatrix::identity(3, 3), CMatrix::zeros(3, 3)),
+        ] {
+            let c = verify_upper(&s, &m, beta, &d, &g).unwrap();
+            assert!(!c.passes(), "beta {beta} < mu {mu} accepted: {c:?}");
+        }
+    }
+    // two scalar complex blocks: D must be diagonal; a full block: D must be d I
+    let s2 = BlockStructure::new(vec![Block::complex(1), Block::complex(1)]).unwrap();
+    let m2 = rand_c(&mut rng, 2, 2);
+    let mut d = CMatrix::identity(2, 2);
+    d[(0, 1)] = Complex::new(0.1, 0.0);
+    d[(1, 0)] = Complex::new(0.1, 0.0);
+    let e = verify_upper(&s2, &m2, 10.0, &d, &CMatrix::zeros(2, 2)).unwrap_err();
+    assert!(e.to_string().contains("off the block diagonal"), "{e}");
+    let mut d = CMatrix::identity(3, 3);
+    d[(2, 2)] = Complex::new(2.0, 0.0);
+    let e = verify_upper(&s, &m, 10.0 * mu, &d, &CMatrix::zeros(3, 3)).unwrap_err();
+    assert!(e.to_string().contains("d I"), "{e}");
+    // G on a complex block
+    let s3 = BlockStructure::new(vec![Block::real(1), Block::complex(1)]).unwrap();
+    let m3 = rand_c(&mut rng, 2, 2);
+    let mut g = CMatrix::zeros(2, 2);
+    g[(1, 1)] = Complex::new(0.1, 0.0);
+    let e = verify_upper(&s3, &m3, 10.0, &CMatrix::identity(2, 2), &g).unwrap_err();
+    assert!(e.to_string().contains("G must vanish"), "{e}");
+    // the same G on the real block is allowed
+    let mut g = CMatrix::zeros(2, 2);
+    g[(0, 0)] = Complex::new(0.1, 0.0);
+    assert!(verify_upper(&s3, &m3, 10.0, &CMatrix::identity(2, 2), &g).is_ok());
 }

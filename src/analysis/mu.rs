@@ -50,9 +50,10 @@
 //!    the infimum is approached with a singular `D` single steps make slow linear progress).
 //!    Stop when the relative decrease of `beta` is below `rel_tol` or `t >= -rel_tol / 10`.
 //!
-//! Every returned `beta` is verified a posteriori: `D > 0` and
-//! `lambda_max(A(D, G) - beta^2 D) <= 0` by eigenvalues of the real embedding, enlarging
-//! `beta` slightly if rounding requires it. Solver failures at a step keep the last verified
+//! Every returned `beta` is verified a posteriori: `D > 0` and `A(D, G) - beta^2 D < 0` by
+//! eigenvalues of the real embedding, each clearing the rounding allowance of
+//! docs/synthesis.md §7.1 (terms [`certificate_terms`]), enlarging `beta` by the missing margin
+//! if needed; [`MuUpper::slack`] is the margin left. Solver failures at a step keep the last verified
 //! point and are reported in [`MuUpper::notes`], never hidden.
 
 use nalgebra::DMatrix;
@@ -60,6 +61,7 @@ use nalgebra::DMatrix;
 use super::cplx::{c, embed, gen_eig_max, herm_max_eig, herm_min_eig, herm_sqrt, sigma_max};
 use super::structure::{Block, BlockStructure};
 use crate::error::{Error, Result};
+use crate::lti::rounding::{rounding_allowance, Definiteness, DefinitenessCheck};
 use crate::lti::CMatrix;
 use crate::sdp::{AffineMat, Lmi, Sdp, SdpSettings, SdpStatus, Sense};
 
@@ -121,10 +123,14 @@ pub struct MuUpper {
     pub d: CMatrix,
     /// `G` in the zero-padded coordinates (Hermitian, nonzero on real blocks only).
     pub g: CMatrix,
-    /// `lambda_max(A(D, G) - beta^2 D)` (<= 0: the certificate).
+    /// `lambda_max(A(D, G) - beta^2 D)` (below `-lmi_allowance`: the certificate).
     pub lmi_max_eig: f64,
-    /// `lambda_min(D)` (> 0).
+    /// The rounding allowance of `lmi_max_eig` (docs/synthesis.md §7.1, [`certificate_terms`]).
+    pub lmi_allowance: f64,
+    /// `lambda_min(D)` (above `d_allowance`).
     pub d_min_eig: f64,
+    /// The rounding allowance of `d_min_eig`.
+    pub d_allowance: f64,
     /// The complex-only Osborne bound used as a bracket (`G = 0`, diagonal `D`).
     pub osborne_beta: f64,
     /// SDP steps taken.
@@ -138,6 +144,14 @@ pub struct MuUpper {
     /// Solver failures and verification failures met on the way (the bound returned is the
     /// last verified one).
     pub notes: Vec<String>,
+}
+
+impl MuUpper {
+    /// The verified slack of the bound: `-lmi_max_eig - lmi_allowance` (> 0 for every
+    /// returned bound), in the units of `A(D, G)`.
+    pub fn slack(&self) -> f64 {
+        -self.lmi_max_eig - self.lmi_allowance
+    }
 }
 
 /// One real scalar parameter of `D` or `G`: its Hermitian basis matrix in padded
@@ -211,23 +225,57 @@ fn a_of(m: &CMatrix, d: &CMatrix, g: &CMatrix) -> CMatrix {
     &ma * d * m + (&gm - gm.adjoint()) * c(0.0, 1.0)
 }
 
-/// Evaluate the certificate of (1): `(lambda_max(A(D, G) - beta^2 D), lambda_min(D))` for a
-/// padded `M`. `beta` is certified when the first is `<= 0` and the second `> 0`.
-fn certificate(mp: &CMatrix, beta: f64, d: &CMatrix, g: &CMatrix) -> (f64, f64) {
-    let h = a_of(mp, d, g) - d * c(beta * beta, 0.0);
-    (herm_max_eig(&h), herm_min_eig(d))
+/// The terms that build `A(D, G) - beta^2 D` in its real embedding (docs/synthesis.md §7.1):
+/// `||M||^2 ||D|| + 2 ||G|| ||M|| + beta^2 ||D||`, Frobenius norms of the embeddings
+/// (`sqrt(2)` times the complex ones).
+pub fn certificate_terms(mp: &CMatrix, beta: f64, d: &CMatrix, g: &CMatrix) -> f64 {
+    let r2 = std::f64::consts::SQRT_2;
+    let (nm, nd, ng) = (r2 * mp.norm(), r2 * d.norm(), r2 * g.norm());
+    nm * nm * nd + 2.0 * ng * nm + beta * beta * nd
 }
 
-/// Check a claimed upper bound: returns `lambda_max(M* D M + j (G M - M* G) - beta^2 D)` for
-/// the zero-padded `M` (`<= 0` and `D > 0` certify `mu(M) <= beta`). `d`, `g` are in padded
-/// coordinates as returned in [`MuUpper`]; errors if they are not structured as required.
+/// Evaluate the certificate of (1) for a padded `M`: the check `A(D, G) - beta^2 D < 0` and
+/// the check `D > 0`, each against its rounding allowance (docs/synthesis.md §7.1; the
+/// Hermitian matrices are diagonalized through their real embedding, dimension `2n`).
+fn certificate(
+    mp: &CMatrix,
+    beta: f64,
+    d: &CMatrix,
+    g: &CMatrix,
+) -> (DefinitenessCheck, DefinitenessCheck) {
+    let h = a_of(mp, d, g) - d * c(beta * beta, 0.0);
+    let n2 = 2 * h.nrows();
+    let lmi = DefinitenessCheck::from_extreme(
+        Definiteness::Negative,
+        herm_max_eig(&h),
+        rounding_allowance(n2, certificate_terms(mp, beta, d, g)),
+    );
+    let dc = DefinitenessCheck::from_extreme(
+        Definiteness::Positive,
+        herm_min_eig(d),
+        rounding_allowance(n2, std::f64::consts::SQRT_2 * d.norm()),
+    );
+    (lmi, dc)
+}
+
+/// Check a claimed upper bound: returns the check of
+/// `M* D M + j (G M - M* G) - beta^2 D < 0` for the zero-padded `M` against its rounding
+/// allowance (it certifies `mu(M) <= beta` when it [passes](DefinitenessCheck::passes)).
+/// `d`, `g` are in padded coordinates as returned in [`MuUpper`]; errors if they are not
+/// structured as required or `D` is not positive definite beyond its allowance.
 pub fn verify_upper(
     s: &BlockStructure,
     m: &CMatrix,
     beta: f64,
     d: &CMatrix,
     g: &CMatrix,
-) -> Result<f64> {
+) -> Result<DefinitenessCheck> {
+    if !(beta.is_finite() && beta >= 0.0) {
+        return Err(Error::invalid(
+            "beta",
+            format!("must be finite, >= 0, got {beta}"),
+        ));
+    }
     s.check_matrix("M", m)?;
     let n = s.padded_size();
     for (name, x) in [("D", d), ("G", g)] {
@@ -277,15 +325,28 @@ pub fn verify_upper(
         }
     }
     let mp = s.pad(m);
-    let (emax, dmin) = certificate(&mp, beta, d, g);
-    if dmin <= 0.0 {
-        return Err(Error::invalid("D", "not positive definite"));
+    let (lmi, dc) = certificate(&mp, beta, d, g);
+    if !dc.passes() {
+        return Err(Error::invalid(
+            "D",
+            format!(
+                "not positive definite beyond the rounding allowance (min eigenvalue {:e}, \
+                 allowance {:e})",
+                dc.extreme_eig, dc.allowance
+            ),
+        ));
     }
-    Ok(emax)
+    Ok(lmi)
 }
 
 /// A verified point: the least `beta` that passes the certificate for `(D, G)`.
-fn verified_beta(mp: &CMatrix, d: &CMatrix, g: &CMatrix) -> Option<(f64, f64, f64)> {
+/// A verified point: the least `beta` found whose certificate clears the rounding allowance
+/// (`beta^2` raised from the generalized eigenvalue by the missing margin over `lambda_min(D)`).
+fn verified_beta(
+    mp: &CMatrix,
+    d: &CMatrix,
+    g: &CMatrix,
+) -> Option<(f64, DefinitenessCheck, DefinitenessCheck)> {
     let lam = gen_eig_max(&a_of(mp, d, g), d)?;
     let dmin = herm_min_eig(d);
     if dmin <= 0.0 || !lam.is_finite() {
@@ -296,10 +357,13 @@ fn verified_beta(mp: &CMatrix, d: &CMatrix, g: &CMatrix) -> Option<(f64, f64, f6
     for _ in 0..20 {
         let beta = b2.sqrt();
         let (e, dm) = certificate(mp, beta, d, g);
-        if e <= 0.0 && dm > 0.0 {
+        if e.passes() && dm.passes() {
             return Some((beta, e, dm));
         }
-        b2 += 2.0 * e.max(1e-15 * scale) / dmin;
+        if !dm.passes() {
+            return None;
+        }
+        b2 += 2.0 * (e.extreme_eig + e.allowance).max(1e-15 * scale) / dmin;
     }
     None
 }
@@ -595,7 +659,8 @@ pub fn mu_upper_warm(
         // eigenvalue each). It matters where the infimum is approached with D tending to a
         // singular matrix, where single steps make slow linear progress.
         let idn = CMatrix::identity(n, n);
-        let mut step_best: Option<(f64, CMatrix, CMatrix, f64, f64)> = None;
+        let mut step_best: Option<(f64, CMatrix, CMatrix, DefinitenessCheck, DefinitenessCheck)> =
+            None;
         let mut len = 1.0;
         for _ in 0..8 {
             let ds = &idn + (&dt - &idn) * c(len, 0.0);
@@ -640,8 +705,10 @@ pub fn mu_upper_warm(
         beta: best.0,
         d: best.1,
         g: best.2,
-        lmi_max_eig: best.3,
-        d_min_eig: best.4,
+        lmi_max_eig: best.3.extreme_eig,
+        lmi_allowance: best.3.allowance,
+        d_min_eig: best.4.extreme_eig,
+        d_allowance: best.4.allowance,
         osborne_beta: os_beta,
         sdp_solves: solves,
         converged,

@@ -25,6 +25,8 @@ pub struct MuPoint {
     pub lower: f64,
     /// Whether the upper-bound iteration met its tolerance.
     pub converged: bool,
+    /// The verified slack of the upper bound over its rounding allowance ([`super::MuUpper::slack`]).
+    pub upper_slack: f64,
     /// SDP steps used.
     pub sdp_solves: usize,
 }
@@ -127,6 +129,7 @@ impl<F: FnMut(f64) -> Result<CMatrix>> Evaluator<'_, F> {
                 upper: u.beta,
                 lower: l.as_ref().map_or(0.0, |l| l.value),
                 converged: u.converged,
+                upper_slack: u.slack(),
                 sdp_solves: u.sdp_solves,
             },
             u,

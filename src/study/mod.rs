@@ -217,6 +217,9 @@ pub struct Analysis {
     pub mu_lower_peak: Vec<f64>,
     /// Frequency (rad/s) of the upper-bound peak.
     pub mu_peak_frequency_rad_s: Vec<f64>,
+    /// The smallest verified slack of the mu upper bounds over frequency (each bound's
+    /// `-lambda_max - allowance`, docs/analysis.md §3), per temperature; > 0 always.
+    pub mu_upper_min_slack: Vec<f64>,
     /// Frozen-T closed-loop H-infinity norm (w -> z), Hamiltonian method, rtol 1e-6: the lower
     /// end of the bracket.
     pub frozen_hinf: Vec<f64>,
@@ -271,6 +274,7 @@ pub fn analyze(
         mu_upper_peak: Vec::with_capacity(nt),
         mu_lower_peak: Vec::with_capacity(nt),
         mu_peak_frequency_rad_s: Vec::with_capacity(nt),
+        mu_upper_min_slack: Vec::with_capacity(nt),
         frozen_hinf: hinf.iter().map(|h| h.value).collect(),
         frozen_hinf_upper: hinf.iter().map(|h| h.upper).collect(),
         gamma_opt: sl.file.gamma,
@@ -311,6 +315,12 @@ pub fn analyze(
         a.mu_upper_peak.push(sw.upper_peak.1);
         a.mu_lower_peak.push(sw.lower_peak.1);
         a.mu_peak_frequency_rad_s.push(sw.upper_peak.0);
+        a.mu_upper_min_slack.push(
+            sw.points
+                .iter()
+                .map(|p| p.upper_slack)
+                .fold(f64::INFINITY, f64::min),
+        );
         a.notes
             .extend(sw.notes.iter().map(|n| format!("T = {t} degF: {n}")));
         a.sweeps.push(sw);
