@@ -107,7 +107,7 @@ def main():
     tb, status_b, tb_total, tb_solver, iters_b = cov_problem(
         verts, disk, gamma_fixed=(1.0 + f["design"]["backoff"]) * g)
     print(f"rust  hyperlpv synth (end to end, incl. certificate and verification): "
-          f"gamma_opt = {f['gamma']:.6f}, gamma_certified = {f['gamma_certified']:.6f}, "
+          f"gamma_opt = {f['gamma']:.6f}, gamma_certified = {f['certificates']['synthesis']['claim']['gamma']:.6f}, "
           f"{t_rust:.2f} s")
     print(f"cvxpy+Clarabel change of variables with disk (gamma minimization only): "
           f"gamma = {g:.6f} ({status}, {iters} iterations), {t_total:.2f} s "
