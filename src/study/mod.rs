@@ -119,11 +119,12 @@ impl ScheduledLoop {
         BlockStructure::new(blocks)
     }
 
-    /// Frozen-T closed-loop H-infinity norms (Hamiltonian method, relative tolerance 1e-6).
-    pub fn frozen_hinf(&self, temps: &[f64]) -> Result<Vec<f64>> {
+    /// Frozen-T closed-loop H-infinity norms (Hamiltonian method, relative tolerance 1e-6),
+    /// each a typed bracket ([`crate::lti::HinfNorm`]).
+    pub fn frozen_hinf(&self, temps: &[f64]) -> Result<Vec<crate::lti::HinfNorm>> {
         temps
             .iter()
-            .map(|&t| Ok(hinf_norm(&self.closed_loop_at(&[t])?, HINF_RTOL)?.value))
+            .map(|&t| hinf_norm(&self.closed_loop_at(&[t])?, HINF_RTOL))
             .collect()
     }
 
@@ -216,12 +217,25 @@ pub struct Analysis {
     pub mu_lower_peak: Vec<f64>,
     /// Frequency (rad/s) of the upper-bound peak.
     pub mu_peak_frequency_rad_s: Vec<f64>,
-    /// Frozen-T closed-loop H-infinity norm (w -> z), Hamiltonian method, rtol 1e-6.
+    /// The smallest verified slack of the mu upper bounds over frequency (each bound's
+    /// `-lambda_max - allowance`, docs/analysis.md §3), per temperature; > 0 always.
+    pub mu_upper_min_slack: Vec<f64>,
+    /// Frozen-T closed-loop H-infinity norm (w -> z), Hamiltonian method, rtol 1e-6: the lower
+    /// end of the bracket.
     pub frozen_hinf: Vec<f64>,
+    /// The upper end of that bracket (`(1 + 2e-6)` times the lower end when converged; a
+    /// non-converged norm is also listed in `notes`).
+    pub frozen_hinf_upper: Vec<f64>,
     /// The synthesis LMI bound (not a certificate).
     pub gamma_opt: f64,
-    /// The independently certified LPV gamma from the controller file.
-    pub gamma_certified: f64,
+    /// The certified LPV gamma: the claim of the file's synthesis certificate, re-checked in
+    /// f64 when the file was opened (`None` for the test fixture, which has no certificate).
+    /// It holds for `certified_loop` only.
+    pub gamma_certified: Option<f64>,
+    /// The loop gamma_certified is proven for (the synthesis model w -> z), in words.
+    pub certified_loop: Option<String>,
+    /// The smallest slack of the re-checked certificate over its rounding allowances.
+    pub certificate_min_slack: Option<f64>,
     /// Least-damped closed-loop mode in the structural band (1-5 Hz) of the physical loop
     /// (full rigid body + elastic mode + K(T)), per temperature; NaN if none.
     pub closed_loop_mode_hz: Vec<f64>,
@@ -254,20 +268,46 @@ pub fn analyze(
     let rigid = model.rigid(crate::model::RigidModel::Full)?;
     let elastic = model.elastic()?;
     let nt = opts.temperatures.len();
+    let hinf = sl.frozen_hinf(&opts.temperatures)?;
     let mut a = Analysis {
         temperatures: opts.temperatures.clone(),
         mu_upper_peak: Vec::with_capacity(nt),
         mu_lower_peak: Vec::with_capacity(nt),
         mu_peak_frequency_rad_s: Vec::with_capacity(nt),
-        frozen_hinf: sl.frozen_hinf(&opts.temperatures)?,
+        mu_upper_min_slack: Vec::with_capacity(nt),
+        frozen_hinf: hinf.iter().map(|h| h.value).collect(),
+        frozen_hinf_upper: hinf.iter().map(|h| h.upper).collect(),
         gamma_opt: sl.file.gamma,
-        gamma_certified: sl.file.gamma_certified,
+        gamma_certified: sl.file.gamma_certified(),
+        certified_loop: sl
+            .file
+            .certificates
+            .synthesis
+            .as_ref()
+            .map(|c| c.loop_name.clone()),
+        certificate_min_slack: sl
+            .file
+            .certificates
+            .synthesis
+            .as_ref()
+            .map(|c| c.min_slack()),
         closed_loop_mode_hz: Vec::with_capacity(nt),
         closed_loop_damping: Vec::with_capacity(nt),
         open_loop_mode_hz: Vec::with_capacity(nt),
         open_loop_damping: Vec::with_capacity(nt),
         controller_order: sl.controller.order(),
-        notes: Vec::new(),
+        notes: opts
+            .temperatures
+            .iter()
+            .zip(&hinf)
+            .filter(|(_, h)| !h.converged())
+            .map(|(t, h)| {
+                format!(
+                    "T = {t} degF: frozen H-infinity norm not converged ({:?}): bracket [{}, {}]",
+                    h.status, h.value, h.upper
+                )
+            })
+            .collect(),
         sweeps: Vec::with_capacity(nt),
     };
     let sweeps = parallel_sweeps(sl, opts, &mut progress)?;
@@ -275,6 +315,12 @@ pub fn analyze(
         a.mu_upper_peak.push(sw.upper_peak.1);
         a.mu_lower_peak.push(sw.lower_peak.1);
         a.mu_peak_frequency_rad_s.push(sw.upper_peak.0);
+        a.mu_upper_min_slack.push(
+            sw.points
+                .iter()
+                .map(|p| p.upper_slack)
+                .fold(f64::INFINITY, f64::min),
+        );
         a.notes
             .extend(sw.notes.iter().map(|n| format!("T = {t} degF: {n}")));
         a.sweeps.push(sw);
