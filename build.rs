@@ -11,6 +11,17 @@ fn main() {
         .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
         .unwrap_or_else(|| "unknown".to_string());
     println!("cargo:rustc-env=HYPERLPV_GIT_REV={rev}");
-    println!("cargo:rerun-if-changed=.git/HEAD");
+    // HEAD where git keeps it (in a `git worktree`, `.git` is a file and HEAD lives in the main
+    // repository; a missing path would make cargo rebuild this crate every time)
+    let head = Command::new("git")
+        .args(["rev-parse", "--path-format=absolute", "--git-path", "HEAD"])
+        .output()
+        .ok()
+        .filter(|o| o.status.success())
+        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+        .filter(|p| std::path::Path::new(p).is_file());
+    if let Some(head) = head {
+        println!("cargo:rerun-if-changed={head}");
+    }
     println!("cargo:rerun-if-changed=build.rs");
 }

@@ -6,8 +6,9 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 need_apt=()
-# valgrind: scripts/memcheck.sh; libclang-dev: bindgen inside fmi-sim (below)
-for pkg in libopenblas-dev libgfortran-12-dev pkg-config fonts-dejavu-core valgrind libclang-dev; do
+# valgrind: scripts/memcheck.sh; libclang-dev: bindgen inside fmi-sim (below); binutils: objcopy
+# (the FMU library stripped, its debug info kept apart) and objdump (its glibc symbol test)
+for pkg in libopenblas-dev libgfortran-12-dev pkg-config fonts-dejavu-core valgrind libclang-dev binutils; do
     dpkg -s "$pkg" >/dev/null 2>&1 || need_apt+=("$pkg")
 done
 if [ ${#need_apt[@]} -gt 0 ]; then

@@ -2,7 +2,9 @@
 //! compiler against the cbindgen-generated header and against the official FMI 2.0 headers
 //! shipped inside the fmpy package of the test venv (never copied into the repository); it
 //! dlopens the packaged shared library and runs the reference scenario. Also: `ldd` of the
-//! packaged library lists only the C runtime.
+//! packaged library lists only the C runtime, `objdump -T` shows no glibc symbol newer than
+//! the baseline (docs/fmu.md §8), and the shipped library is stripped with its debug info kept
+//! in a separate file.
 //!
 //! The FMUs are packaged here with the TEST FIXTURE controller (not synthesized) by the
 //! packager's own functions, into `target/fmu-test/`, so these tests do not need synthesis.
@@ -15,6 +17,7 @@ use hyperlpv::fmu::description::GenerationInfo;
 use hyperlpv::fmu::guid::guid;
 use hyperlpv::fmu::models::closed_loop;
 use hyperlpv::fmu::package::{build_library, workspace_root, write_fmu};
+use hyperlpv::fmu::platform::{debug_file, GLIBC_BASELINE};
 use hyperlpv::sim::fixture::fixture_controller;
 
 struct Packaged {
@@ -226,6 +229,131 @@ fn ldd_lists_only_the_c_runtime() {
         "{text}"
     );
     assert!(p.library.exists());
+}
+
+/// Run a binutils tool on `file`; its stdout.
+fn binutils(tool: &str, args: &[&str], file: &Path) -> String {
+    let o = Command::new(tool)
+        .args(args)
+        .arg(file)
+        .output()
+        .unwrap_or_else(|e| panic!("run {tool} (binutils, scripts/setup.sh): {e}"));
+    assert!(
+        o.status.success(),
+        "{tool} {args:?} {} failed: {}",
+        file.display(),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    String::from_utf8_lossy(&o.stdout).to_string()
+}
+
+/// Every symbol version `GLIBC_x.y[.z]` that `objdump -T` lists, with the lines naming it.
+fn glibc_versions(objdump_t: &str) -> Vec<(String, String)> {
+    let mut found = Vec::new();
+    for line in objdump_t.lines() {
+        let mut rest = line;
+        while let Some(k) = rest.find("GLIBC_") {
+            let tail = &rest[k + "GLIBC_".len()..];
+            let end = tail
+                .find(|c: char| !(c.is_ascii_alphanumeric() || c == '.' || c == '_'))
+                .unwrap_or(tail.len());
+            found.push((tail[..end].to_string(), line.trim().to_string()));
+            rest = &tail[end..];
+        }
+    }
+    found
+}
+
+/// (major, minor) of "2.17" or "2.3.4" (patch ignored: 2.3.4 < 2.4); None if not numeric
+/// (e.g. GLIBC_PRIVATE).
+fn major_minor(v: &str) -> Option<(u32, u32)> {
+    let mut it = v.split('.').map(|p| p.parse::<u32>().ok());
+    Some((it.next()??, it.next().unwrap_or(Some(0))?))
+}
+
+#[test]
+fn the_glibc_version_parser_orders_and_refuses_what_it_must() {
+    let sample = "0000000000000000      DF *UND*\t0000000000000000 (GLIBC_2.35) hypot\n\
+                  0000000000000000      DF *UND*\t0000000000000000  GLIBC_2.3.4 __memcpy_chk\n\
+                  0000000000000000      DO *UND*\t0000000000000000  GLIBC_PRIVATE _rtld_global";
+    let v = glibc_versions(sample);
+    let names: Vec<&str> = v.iter().map(|(n, _)| n.as_str()).collect();
+    assert_eq!(names, ["2.35", "2.3.4", "PRIVATE"]);
+    assert_eq!(major_minor("2.35"), Some((2, 35)));
+    assert_eq!(major_minor("2.3.4"), Some((2, 3)));
+    assert_eq!(major_minor("PRIVATE"), None);
+    assert!(major_minor("2.35").unwrap() > GLIBC_BASELINE);
+    assert!(major_minor("2.3.4").unwrap() <= GLIBC_BASELINE);
+}
+
+/// The shipped library (as in the FMU) imports no glibc symbol version newer than the
+/// baseline: it loads on every glibc >= 2.17 (docs/fmu.md §8).
+#[test]
+fn the_shipped_library_needs_no_glibc_newer_than_the_baseline() {
+    let p = packaged();
+    let so = p.fmu_dir.join("binaries/linux64/HypersonicLPV.so");
+    let text = binutils("objdump", &["-T"], &so);
+    let versions = glibc_versions(&text);
+    assert!(
+        versions.len() > 10,
+        "objdump -T lists only {} glibc symbols:\n{text}",
+        versions.len()
+    );
+    let too_new: Vec<&String> = versions
+        .iter()
+        .filter(|(v, _)| major_minor(v).is_none_or(|mm| mm > GLIBC_BASELINE))
+        .map(|(_, line)| line)
+        .collect();
+    assert!(
+        too_new.is_empty(),
+        "symbols newer than glibc {}.{} (or private):\n{}",
+        GLIBC_BASELINE.0,
+        GLIBC_BASELINE.1,
+        too_new
+            .iter()
+            .map(|s| s.as_str())
+            .collect::<Vec<_>>()
+            .join("\n")
+    );
+    let newest = versions
+        .iter()
+        .filter_map(|(v, _)| major_minor(v).map(|mm| (mm, v.clone())))
+        .max()
+        .unwrap();
+    println!(
+        "newest glibc symbol version: GLIBC_{} (baseline {}.{}), {} versioned imports",
+        newest.1,
+        GLIBC_BASELINE.0,
+        GLIBC_BASELINE.1,
+        versions.len()
+    );
+}
+
+/// The shipped library has no DWARF; its debug info is in `<lib>.debug` beside the built
+/// library in `target/fmu-build/dist/`, named by its `.gnu_debuglink`.
+#[test]
+fn the_shipped_library_is_stripped_and_its_debug_info_kept_apart() {
+    let p = packaged();
+    let so = p.fmu_dir.join("binaries/linux64/HypersonicLPV.so");
+    assert_eq!(
+        std::fs::read(&so).unwrap(),
+        std::fs::read(&p.library).unwrap()
+    );
+    let sections = binutils("objdump", &["-h"], &so);
+    assert!(!sections.contains(".debug_"), "{sections}");
+    assert!(sections.contains(".gnu_debuglink"), "{sections}");
+    let link = binutils("readelf", &["--string-dump=.gnu_debuglink"], &so);
+    let debug = debug_file(&p.library);
+    let debug_name = debug.file_name().unwrap().to_str().unwrap();
+    assert!(link.contains(debug_name), "{link}");
+    assert!(debug.starts_with(workspace_root().join("target")));
+    let dbg_sections = binutils("objdump", &["-h"], &debug);
+    assert!(dbg_sections.contains(".debug_info"), "{dbg_sections}");
+    let (shipped, dbg) = (
+        std::fs::metadata(&so).unwrap().len(),
+        std::fs::metadata(&debug).unwrap().len(),
+    );
+    println!("shipped library {shipped} bytes, debug file {dbg} bytes");
 }
 
 /// The installed route: `hyperlpv fmu --library PATH` with a plain `.so` copied outside the

@@ -24,7 +24,18 @@ pub fn file_uri_to_path(uri: &str) -> Result<PathBuf, String> {
         return Err(format!("'{uri}' has a relative path"));
     };
     let decoded = percent_decode(path)?;
-    Ok(PathBuf::from(decoded))
+    Ok(PathBuf::from(drive_path(&decoded, cfg!(windows))))
+}
+
+/// RFC 8089 Appendix E.2: on Windows `file:///C:/dir` names `C:/dir`, so the slash before a
+/// drive letter is dropped there (the only platform-dependent rule of this crate).
+fn drive_path(path: &str, windows: bool) -> &str {
+    let b = path.as_bytes();
+    if windows && b.len() >= 3 && b[0] == b'/' && b[1].is_ascii_alphabetic() && b[2] == b':' {
+        &path[1..]
+    } else {
+        path
+    }
 }
 
 fn percent_decode(s: &str) -> Result<String, String> {
@@ -70,5 +81,13 @@ mod tests {
         assert!(file_uri_to_path("file://server/tmp/x").is_err());
         assert!(file_uri_to_path("file:///tmp/%zz").is_err());
         assert!(file_uri_to_path("http://x/y").is_err());
+    }
+
+    #[test]
+    fn windows_drive_letters() {
+        assert_eq!(drive_path("/C:/Users/r", true), "C:/Users/r");
+        assert_eq!(drive_path("/C:/Users/r", false), "/C:/Users/r");
+        assert_eq!(drive_path("/tmp/x", true), "/tmp/x");
+        assert_eq!(drive_path("/1:/x", true), "/1:/x");
     }
 }

@@ -2,7 +2,9 @@
 //! ([`model`]), the models themselves and their registry ([`models`]), the generic variable
 //! vocabulary ([`variables`]), the GUID ([`guid`]), and, for the `hyperlpv` program only
 //! (feature `cli`), the typed modelDescription.xml ([`description`]), the documentation
-//! ([`documentation`]) and the packaging into `.fmu` archives ([`package`]).
+//! ([`documentation`]), the packaging into `.fmu` archives ([`package`]) and, in one module,
+//! all that depends on the platform: file names and the build of the boundary library
+//! ([`platform`]).
 //!
 //! Nothing here depends on the SDP solver: the FMU's cdylib compiles this module with the
 //! library's default features off.
@@ -16,6 +18,8 @@ pub mod model;
 pub mod models;
 #[cfg(feature = "cli")]
 pub mod package;
+#[cfg(feature = "cli")]
+pub mod platform;
 pub mod variables;
 
 pub use model::{FmuModel, ModelError, ModelInfo, Phase, Resources};

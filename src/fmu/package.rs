@@ -11,25 +11,25 @@
 //!
 //! The library comes from one of two routes: an installed `libhyperlpv_fmi.so` (given with
 //! `--library`, or found beside the running program or in `../lib/`), or, for developers in
-//! the source tree, `cargo build --release -p hyperlpv-fmi` in its own target directory
-//! (`target/fmu-build`) so that it is linked without the SDP solver or OpenBLAS.
+//! the source tree, the build of [`platform::build_cdylib`]: `cargo zigbuild` against the glibc
+//! 2.17 baseline in its own target directory (`target/fmu-build`, so that it is linked without
+//! the SDP solver or OpenBLAS), shipped stripped from `target/fmu-build/dist/`.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 use super::description::{model_description, GenerationInfo};
 use super::documentation::documentation;
 use super::model::ModelInfo;
 use super::models::MODELS;
+use super::platform;
 use super::CONTROLLER_FILE;
 use crate::controller::ControllerFile;
 use crate::error::{Error, Result};
 
-/// File name of the FMU library as cargo builds it.
-pub const LIBRARY_FILE: &str = "libhyperlpv_fmi.so";
+pub use super::platform::LIBRARY_FILE;
 /// File name of the cbindgen C header.
-pub const HEADER_FILE: &str = "HypersonicLPV_fmi2.h";
+pub const HEADER_FILE: &str = platform::FMI2_CDYLIB.header;
 
 /// The shared library to package, and its C header if one was found.
 #[derive(Debug, Clone)]
@@ -58,58 +58,16 @@ fn io_err(path: &Path, e: impl std::fmt::Display) -> Error {
     }
 }
 
-/// Developer route: build the cdylib without the solver; returns the library and the
-/// header cbindgen generated.
+/// Developer route: the FMI 2.0 library built against the glibc baseline, stripped, with its
+/// debug info kept in `target/fmu-build/dist/` ([`platform::build_cdylib`]).
 pub fn build_library(root: &Path) -> Result<Library> {
-    let target = root.join("target").join("fmu-build");
-    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".to_string());
-    eprintln!(
-        "hyperlpv fmu: building the FMU library (cargo build --release -p hyperlpv-fmi --target-dir {})",
-        target.display()
-    );
-    let status = Command::new(&cargo)
-        .current_dir(root)
-        .args(["build", "--release", "-p", "hyperlpv-fmi", "--target-dir"])
-        .arg(&target)
-        .env_remove("CARGO_TARGET_DIR")
-        .status()
-        .map_err(|e| io_err(Path::new(&cargo), e))?;
-    if !status.success() {
-        return Err(Error::invalid(
-            "fmu build",
-            format!("cargo build of hyperlpv-fmi failed: {status}"),
-        ));
-    }
-    let profile = target.join("release");
-    let lib = profile.join(LIBRARY_FILE);
-    if !lib.exists() {
-        return Err(io_err(&lib, "library not produced"));
-    }
-    let header = cargo_header(&profile);
-    if header.is_none() {
-        return Err(io_err(
-            &profile.join("build"),
-            format!("no cbindgen header {HEADER_FILE} found (build of hyperlpv-fmi)"),
-        ));
-    }
-    Ok(Library { path: lib, header })
+    platform::build_cdylib(root, &platform::FMI2_CDYLIB)
 }
 
-/// The newest cbindgen header under `<profile>/build/hyperlpv-fmi-*/out/` (cargo's layout).
+/// The newest FMI 2.0 cbindgen header under `<profile>/build/hyperlpv-fmi-*/out/` (cargo's
+/// layout).
 pub fn cargo_header(profile_dir: &Path) -> Option<PathBuf> {
-    let mut best: Option<(std::time::SystemTime, PathBuf)> = None;
-    for e in std::fs::read_dir(profile_dir.join("build")).ok()?.flatten() {
-        if !e.file_name().to_string_lossy().starts_with("hyperlpv-fmi-") {
-            continue;
-        }
-        let h = e.path().join("out").join(HEADER_FILE);
-        if let Ok(m) = std::fs::metadata(&h).and_then(|m| m.modified()) {
-            if best.as_ref().is_none_or(|(t, _)| m > *t) {
-                best = Some((m, h));
-            }
-        }
-    }
-    best.map(|(_, p)| p)
+    platform::cargo_header(profile_dir, &platform::FMI2_CDYLIB)
 }
 
 /// The header for a library at `lib`: beside it, in `../include/`, or (a library in cargo's
@@ -253,7 +211,14 @@ pub fn write_fmu(
             "modelDescription.xml".into(),
             model_description(model, controller_bytes, info).into_bytes(),
         ),
-        (format!("binaries/linux64/{id}.so"), lib),
+        (
+            format!(
+                "binaries/{}/{id}.{}",
+                platform::FMI2_PLATFORM,
+                platform::SHARED_LIBRARY_EXTENSION
+            ),
+            lib,
+        ),
         (
             format!("resources/{CONTROLLER_FILE}"),
             controller_bytes.to_vec(),
@@ -267,7 +232,7 @@ pub fn write_fmu(
         entries.push((format!("documentation/{HEADER_FILE}"), h));
     }
     for (name, bytes) in entries {
-        let o = if name.ends_with(".so") {
+        let o = if name.starts_with("binaries/") {
             opts.unix_permissions(0o755)
         } else {
             opts
