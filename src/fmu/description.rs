@@ -45,8 +45,8 @@ impl FmiVersion {
     /// architecture-system tuple `x86_64-linux`).
     pub fn platform_dir(self) -> &'static str {
         match self {
-            FmiVersion::V2 => "linux64",
-            FmiVersion::V3 => "x86_64-linux",
+            FmiVersion::V2 => super::platform::FMI2_PLATFORM,
+            FmiVersion::V3 => super::platform::FMI3_PLATFORM,
         }
     }
 }
