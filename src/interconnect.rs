@@ -105,6 +105,61 @@ impl FrozenPlant {
     }
 }
 
+/// Relative tolerance of the multilinearity check of [`GeneralizedPlant::from_box`]: at the box
+/// centre, `||P(centre) - mean_i P_i||_F <= MULTILINEAR_RTOL * max(||P_i||_F, ||P(centre)||_F)`
+/// for each of the nine matrices. An affine plant evaluated in f64 meets it with a margin of
+/// about 1e6 (its rounding is a few eps of the terms).
+pub const MULTILINEAR_RTOL: f64 = 1e-9;
+
+/// The multilinearity check of [`GeneralizedPlant::from_box`] (its docs).
+fn check_multilinear_at_centre(
+    corners: &[FrozenPlant],
+    mid: &FrozenPlant,
+    centre: &[f64],
+) -> Result<()> {
+    let parts = |p: &FrozenPlant| {
+        [
+            ("A", p.a.clone()),
+            ("B1", p.b1.clone()),
+            ("B2", p.b2.clone()),
+            ("C1", p.c1.clone()),
+            ("C2", p.c2.clone()),
+            ("D11", p.d11.clone()),
+            ("D12", p.d12.clone()),
+            ("D21", p.d21.clone()),
+            ("D22", p.d22.clone()),
+        ]
+    };
+    let w = 1.0 / corners.len() as f64;
+    for (k, (name, m_mid)) in parts(mid).into_iter().enumerate() {
+        let mats: Vec<DMatrix<f64>> = corners.iter().map(|c| parts(c)[k].1.clone()).collect();
+        if mats.iter().any(|m| m.shape() != m_mid.shape()) {
+            return Err(Error::dimension(
+                format!("{name} at the box centre"),
+                format!("{:?}", mats[0].shape()),
+                format!("{:?}", m_mid.shape()),
+            ));
+        }
+        let mean = mats
+            .iter()
+            .fold(DMatrix::zeros(m_mid.nrows(), m_mid.ncols()), |acc, m| acc + m * w);
+        let scale = mats.iter().map(|m| m.norm()).fold(m_mid.norm(), f64::max);
+        let diff = (&m_mid - &mean).norm();
+        if diff.is_nan() || diff > MULTILINEAR_RTOL * scale {
+            return Err(Error::invalid(
+                name,
+                format!(
+                    "the plant is not multilinear in the parameters: at the box centre {centre:?}, \
+                     ||{name} - interpolation of the corners||_F = {diff:.3e} exceeds \
+                     {MULTILINEAR_RTOL:e} x {scale:.3e} (the polytopic synthesis needs a \
+                     multilinear plant, docs/synthesis.md §1)"
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// The parameter-dependent blocks `A, B1, C1, D11` of a [`GeneralizedPlant`] at one vertex.
 #[derive(Debug, Clone, PartialEq)]
 pub struct VaryingBlocks {
@@ -230,7 +285,12 @@ impl GeneralizedPlant {
             d21: first.d21.clone(),
         })
     }
-    /// Build by evaluating `plant_at(theta)` at every box corner.
+    /// Build by evaluating `plant_at(theta)` at every box corner. The polytopic synthesis
+    /// assumes the plant is multilinear in the parameters (docs/synthesis.md §1), so the plant
+    /// is also evaluated at the box centre and compared with the multilinear interpolation of
+    /// the corners there (their mean); a plant that differs by more than
+    /// [`MULTILINEAR_RTOL`] is refused, naming the matrix. One interior point cannot prove
+    /// multilinearity, but it catches a plant that is not (e.g. one quadratic in theta).
     pub fn from_box<F>(parameters: ParameterBox, mut plant_at: F) -> Result<Self>
     where
         F: FnMut(&[f64]) -> Result<FrozenPlant>,
@@ -241,7 +301,15 @@ impl GeneralizedPlant {
             .iter()
             .map(|th| plant_at(th))
             .collect::<Result<Vec<_>>>()?;
-        Self::new(parameters, corners)
+        let centre: Vec<f64> = parameters
+            .bounds()
+            .iter()
+            .map(|[lo, hi]| 0.5 * (lo + hi))
+            .collect();
+        let mid = plant_at(&centre)?;
+        let plant = Self::new(parameters, corners.clone())?;
+        check_multilinear_at_centre(&corners, &mid, &centre)?;
+        Ok(plant)
     }
     /// Number of states n.
     pub fn nx(&self) -> usize {
@@ -588,6 +656,44 @@ impl ScaledPlant {
 mod tests {
     use super::*;
     use nalgebra::Complex;
+
+    /// A 1-state plant with `A(T) = -1 - a1 T - a2 T^2` (every other matrix constant).
+    fn plant_with_a(a1: f64, a2: f64) -> impl FnMut(&[f64]) -> Result<FrozenPlant> {
+        move |th: &[f64]| {
+            let t = th[0];
+            let one = DMatrix::from_element(1, 1, 1.0);
+            Ok(FrozenPlant {
+                a: DMatrix::from_element(1, 1, -1.0 - a1 * t - a2 * t * t),
+                b1: one.clone(),
+                b2: one.clone(),
+                c1: one.clone(),
+                c2: one.clone(),
+                d11: DMatrix::zeros(1, 1),
+                d12: one.clone(),
+                d21: one,
+                d22: DMatrix::zeros(1, 1),
+            })
+        }
+    }
+
+    #[test]
+    fn from_box_checks_the_plant_is_multilinear_at_the_centre() {
+        let b = ParameterBox::single("T", 0.0, 5000.0).unwrap();
+        // Affine in T: accepted, and the vertices are the corner values.
+        let p = GeneralizedPlant::from_box(b.clone(), plant_with_a(1e-3, 0.0)).unwrap();
+        assert_eq!(p.vertices[1].a[(0, 0)], -1.0 - 5.0);
+        // Quadratic in T: the centre value -1 - 2.5 - 6.25 differs from the corners' mean
+        // -1 - 2.5 - 12.5; refused, naming A.
+        let e = GeneralizedPlant::from_box(b.clone(), plant_with_a(1e-3, 1e-6)).unwrap_err();
+        let msg = e.to_string();
+        assert!(msg.contains("A") && msg.contains("not multilinear"), "{msg}");
+        // A curvature just below the tolerance passes, ten times above it fails: the stated
+        // bound is the one applied (|A| is at most 6 + 25 a2 1e6 here).
+        let scale = 6.0;
+        let ok = 0.5 * MULTILINEAR_RTOL * scale / (0.25 * 5000.0f64.powi(2));
+        assert!(GeneralizedPlant::from_box(b.clone(), plant_with_a(1e-3, ok)).is_ok());
+        assert!(GeneralizedPlant::from_box(b, plant_with_a(1e-3, 20.0 * ok)).is_err());
+    }
 
     #[test]
     fn default_plant_dimensions_and_constant_b2_c2() {

@@ -354,17 +354,102 @@ fn sweep_of_a_state_space_system() {
     for p in &sw.points {
         assert!(p.lower <= p.upper * (1.0 + 1e-9), "{p:?}");
     }
+    // Independent route: mu itself by brute force (mu_real_complex_2x2), at every evaluated
+    // point and on a dense grid around the mode.
+    let m_at = |w: f64| sys.freq_response(w).unwrap();
+    for p in &sw.points {
+        let mu = mu_real_complex_2x2(&m_at(p.w));
+        assert!(
+            p.lower <= mu * (1.0 + 1e-9) && mu <= p.upper * (1.0 + 1e-9),
+            "w = {}: lower {} <= mu {mu} <= upper {}",
+            p.w,
+            p.lower,
+            p.upper
+        );
+    }
     let (wp, up) = sw.upper_peak;
-    assert!((wp - 5.0).abs() < 0.5, "peak at {wp}");
-    assert!(up >= sw.points.iter().map(|p| p.upper).fold(0.0, f64::max));
-    // The refined peak is at least the best grid value.
-    let grid_max = sw
-        .points
+    let dense: Vec<(f64, f64)> = (0..4001)
+        .map(|k| {
+            let w = 3.0 + 4.0 * k as f64 / 4000.0;
+            (w, mu_real_complex_2x2(&m_at(w)))
+        })
+        .collect();
+    let (w_mu, mu_peak) = dense
         .iter()
-        .filter(|p| grid.contains(&p.w))
-        .map(|p| p.upper)
-        .fold(0.0, f64::max);
-    assert!(up >= grid_max);
+        .copied()
+        .fold((0.0, 0.0), |b, x| if x.1 > b.1 { x } else { b });
+    // The sweep's upper peak bounds the true peak of mu: it cannot lie below it by more than
+    // the golden-section bracket allows (refine_evals steps; 1e-4 relative is generous for a
+    // peak of relative width 0.05) ...
+    assert!(
+        up >= mu_peak * (1.0 - 1e-4),
+        "sweep upper peak {up} at {wp} below the brute-force mu peak {mu_peak} at {w_mu}"
+    );
+    // ... and it is at the mode: within the dense grid spacing (1e-3 rad/s) plus the
+    // half-width of the peak (zeta w = 0.25 rad/s).
+    assert!((wp - w_mu).abs() < 0.25, "upper peak at {wp}, mu peak at {w_mu}");
+    let (_, lp) = sw.lower_peak;
+    assert!(lp <= mu_peak * (1.0 + 1e-9), "lower peak {lp} > mu peak {mu_peak}");
+    eprintln!("mu peak {mu_peak} at {w_mu}; sweep upper {up} at {wp}, lower {lp}");
+}
+
+/// mu of a 2 x 2 complex M for Delta = diag(d1 real, d2 complex), by brute force.
+/// `det(I - Delta M) = 1 - d1 m11 - d2 m22 + d1 d2 det M = 0` gives, for each real d1,
+/// `d2 = (1 - d1 m11) / (m22 - d1 det M)`, so
+/// `mu = 1 / min over real d1 of max(|d1|, |d2(d1)|)`. The minimizer has
+/// `|d1| <= |d2(0)| = 1 / |m22|`; the search is a dense grid over that interval refined by
+/// ternary search on the best bracket (accurate to about 1e-12 relative where max(.) is
+/// unimodal on the bracket).
+fn mu_real_complex_2x2(m: &CMatrix) -> f64 {
+    let (m11, m22) = (m[(0, 0)], m[(1, 1)]);
+    let det = m11 * m22 - m[(0, 1)] * m[(1, 0)];
+    let cost = |d1: f64| -> f64 {
+        let den = m22 - det * d1;
+        if den.norm() == 0.0 {
+            return f64::INFINITY;
+        }
+        d1.abs().max(((C::new(1.0, 0.0) - m11 * d1) / den).norm())
+    };
+    let r = if m22.norm() > 0.0 { 1.0 / m22.norm() } else { 1e6 };
+    let n = 20000;
+    let xs: Vec<f64> = (0..=n).map(|k| -r + 2.0 * r * k as f64 / n as f64).collect();
+    let k = (0..xs.len()).fold(0, |b, k| if cost(xs[k]) < cost(xs[b]) { k } else { b });
+    let (mut a, mut b) = (xs[k.saturating_sub(1)], xs[(k + 1).min(n)]);
+    for _ in 0..100 {
+        let (x1, x2) = (a + (b - a) / 3.0, b - (b - a) / 3.0);
+        if cost(x1) < cost(x2) {
+            b = x2;
+        } else {
+            a = x1;
+        }
+    }
+    let best = cost(0.5 * (a + b)).min(cost(xs[k]));
+    if best.is_finite() && best > 0.0 {
+        1.0 / best
+    } else {
+        0.0
+    }
+}
+
+#[test]
+fn brute_force_mu_matches_known_cases() {
+    // Diagonal M = diag(a, b): mu = max(|a|, |b|) whatever the block types (d2 alone or d1 alone
+    // makes I - Delta M singular) -- but a real d1 only reaches a real m11, so use real m11.
+    let m = CMatrix::from_row_slice(2, 2, &[C::new(0.5, 0.0), C::new(0.0, 0.0), C::new(0.0, 0.0), C::new(0.0, 2.0)]);
+    assert!((mu_real_complex_2x2(&m) - 2.0).abs() < 1e-12);
+    // A purely imaginary m11 with m22 = 0 and no coupling: a real d1 never makes 1 - d1 m11
+    // vanish, so mu = 0.
+    let m = CMatrix::from_row_slice(2, 2, &[C::new(0.0, 1.0), C::new(0.0, 0.0), C::new(0.0, 0.0), C::new(0.0, 0.0)]);
+    assert_eq!(mu_real_complex_2x2(&m), 0.0);
+    // Against the bounds on random matrices: lower <= mu <= upper.
+    let s = BlockStructure::new(vec![Block::real(1), Block::complex(1)]).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    for _ in 0..20 {
+        let m = rand_c(&mut rng, 2, 2);
+        let (l, u) = bounds(&s, &m);
+        let mu = mu_real_complex_2x2(&m);
+        assert!(l <= mu * (1.0 + 1e-9) && mu <= u * (1.0 + 1e-9), "{l} <= {mu} <= {u}");
+    }
 }
 
 #[test]

@@ -28,6 +28,9 @@ fn default_config_is_the_spec_design() {
             .unwrap();
     assert_eq!(s.plant.rigid.name(), "four_state");
     assert_eq!(s.options.disk_radius, None);
+    // The smallest accepted grid has one interior point.
+    let s = DesignConfig::from_toml("grid_points = 3\n").unwrap().setup().unwrap();
+    assert_eq!(s.grid_points, 3);
 }
 
 #[test]
@@ -44,6 +47,9 @@ fn bad_configs_are_refused_naming_the_key() {
         "uncertainty.mode_shape",
     );
     refused("backoff = -0.1\n", "backoff");
+    // 2 points are only the box ends: no interior temperature would be checked.
+    refused("grid_points = 2\n", "grid_points");
+    refused("grid_points = 0\n", "grid_points");
     refused("disk_radius_rad_s = nan\n", "disk_radius_rad_s");
     refused("disk_radius_rad_s = -5.0\n", "disk_radius_rad_s");
     refused(

@@ -86,7 +86,7 @@ pub struct DesignSetup {
     pub options: SynthesisOptions,
     /// The temperature box (degF).
     pub temperature_range: [f64; 2],
-    /// Number of frozen temperatures of the verification grid (>= 2).
+    /// Number of frozen temperatures of the verification grid (>= 3: ends and interior).
     pub grid_points: usize,
 }
 
@@ -198,10 +198,12 @@ impl DesignConfig {
             ..d
         };
         let grid_points = self.grid_points.unwrap_or(51);
-        if grid_points < 2 {
+        // 2 points are the box ends only, where the certificate already holds; the frozen
+        // check must see the interior (docs/synthesis.md §8): at least the midpoint.
+        if grid_points < 3 {
             return Err(Error::invalid(
                 "grid_points",
-                format!("need >= 2, got {grid_points}"),
+                format!("need >= 3 (the box ends and at least one interior temperature), got {grid_points}"),
             ));
         }
         let du = UncertaintyLevels::default();

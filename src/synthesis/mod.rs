@@ -257,6 +257,21 @@ pub fn synthesize(
     })
 }
 
+/// Refuse a vertex closed loop whose spectral abscissa is not negative, NaN included (a NaN
+/// marks a failed eigenvalue computation, [`StateSpace::poles`]; docs/synthesis.md §7 step 1).
+fn require_stable_vertex_loops(cls: &[StateSpace]) -> Result<()> {
+    for (i, c) in cls.iter().enumerate() {
+        if !c.is_stable(0.0) {
+            let sa = c.spectral_abscissa();
+            return Err(Error::numerical(
+                "synthesis",
+                format!("reconstructed closed loop at vertex {i} is not stable (max Re = {sa:e})"),
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Everything a certified synthesis run produced.
 #[derive(Debug, Clone)]
 pub struct CertifiedDesign {
@@ -281,15 +296,7 @@ pub fn synthesize_and_certify(
     let cls = (0..p.vertices.len())
         .map(|i| closed_loop(&p.vertex_matrices(i), &syn.controller.vertices[i]))
         .collect::<Result<Vec<_>>>()?;
-    for (i, c) in cls.iter().enumerate() {
-        let sa = c.spectral_abscissa();
-        if sa >= 0.0 {
-            return Err(Error::numerical(
-                "synthesis",
-                format!("reconstructed closed loop at vertex {i} is not stable (max Re = {sa:e})"),
-            ));
-        }
-    }
+    require_stable_vertex_loops(&cls)?;
     log("certificate: solving the closed-loop bounded-real LMI...");
     let cert = certify(
         &cls,
@@ -347,6 +354,24 @@ mod tests {
         );
         assert!(c.min_eig_p > 0.0);
         assert!(c.max_eig_lmi[0] < 0.0);
+    }
+
+    #[test]
+    fn vertex_loop_check_refuses_unstable_and_nan_abscissa() {
+        let stable = first_order(-1.0, 1.0, 1.0);
+        assert!(require_stable_vertex_loops(&[stable.clone()]).is_ok());
+        let marginal = first_order(0.0, 1.0, 1.0);
+        let e = require_stable_vertex_loops(&[stable.clone(), marginal]).unwrap_err();
+        assert!(e.to_string().contains("vertex 1"), "{e}");
+        // A NaN in A makes the spectral abscissa NaN; `sa >= 0.0` would let it pass.
+        let mut nan = stable.clone();
+        nan.a[(0, 0)] = f64::NAN;
+        assert!(nan.spectral_abscissa().is_nan());
+        let e = require_stable_vertex_loops(&[nan]).unwrap_err();
+        assert!(
+            e.to_string().contains("vertex 0") && e.to_string().contains("NaN"),
+            "{e}"
+        );
     }
 
     #[test]
