@@ -92,9 +92,16 @@ fn single_vertex_lmi_gamma_matches_two_riccati_formula() {
         };
         let d = synthesize_and_certify(&gp, &opts, &mut |_| {}).unwrap();
         let g = d.synthesis.gamma_opt;
+        // The LMI optimum equals the Riccati optimum (both exact characterizations of the
+        // optimal gamma); the computed one is above it by the strictness margin of the LMIs
+        // (1e-8) and Clarabel's gap and feasibility tolerances (1e-8). Measured when written:
+        // +1.5e-8 .. +4.4e-8 relative on these four plants. Below the optimum only by the
+        // feasibility tolerance. (The old 5e-3 had no reason: the synthesis route adds no error
+        // beyond the solver's on a 1-state plant.)
+        let rel = (g - exact) / exact;
         assert!(
-            (g - exact).abs() <= 5e-3 * exact,
-            "a={a} b1={b1} b2={b2} c1={c1} c2={c2}: LMI {g} vs Riccati {exact}"
+            (-1e-7..=1e-6).contains(&rel),
+            "a={a} b1={b1} b2={b2} c1={c1} c2={c2}: LMI {g} vs Riccati {exact} (relative {rel:e})"
         );
         let gc = d.certificate.gamma;
         assert!(

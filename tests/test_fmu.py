@@ -239,9 +239,25 @@ def test_simulate_fmu_with_default_settings(fmu_path):
     assert r["mode_frequency"][0] == pytest.approx(2.8093, abs=1e-4)
 
 
+def _run_tolerance(per_step, n_steps, ref, elevs):
+    """What a method with a relative local error `per_step` can promise over `n_steps` steps:
+    the local errors add up at most linearly while the (stable) closed loop does not amplify
+    them, each relative to the size of the state and input, here measured by the larger of
+    max |alpha_ref| and max |elevon| (rad). This is the error budget of the run, not a fit to
+    the observed error, which is orders of magnitude below it."""
+    scale = max(np.max(np.abs(ref)), np.max(np.abs(elevs)))
+    return per_step * n_steps * scale
+
+
 @pytest.mark.parametrize("h", [1e-3, 1e-2])
 def test_alpha_matches_independent_exact_zoh_reference(fmu_path, unzipped, controller_file, h):
-    """|alpha_FMU - alpha_ref| <= 1e-6 rad at every communication point of Fig. 9."""
+    """|alpha_FMU - alpha_ref| within the propagator's error budget at every communication
+    point of Fig. 9. The reference is the exact zero-order hold of the same held-input loop
+    (scipy expm, rounding about 1e-15 per step); the FMU's tabulated exponential promises a
+    local relative error of 1e-12 per step (docs/simulation.md §5), so over N steps the budget
+    is N * 1e-12 * scale: about 1e-9 rad at 1 ms (1e4 steps) and 1e-10 rad at 10 ms (measured
+    when written: 4e-15 and 2e-15 rad). The old bound, 1e-6 rad, let an interpolation error
+    1e3 times above the promise pass."""
     t, temps, elevs = scenario_inputs(h)
     s = new_slave(fmu_path, unzipped)
     alpha = run(s, h, temps, elevs)[:, 0]
@@ -249,14 +265,20 @@ def test_alpha_matches_independent_exact_zoh_reference(fmu_path, unzipped, contr
     s.freeInstance()
     ref = Reference(controller_file).zoh(h, temps, elevs)
     err = np.max(np.abs(alpha - ref))
-    print(f"h = {h}: max |alpha - alpha_zoh_ref| = {err:.3e} rad")
-    assert err <= 1e-6
+    tol = _run_tolerance(1e-12, len(temps), ref, elevs)
+    print(f"h = {h}: max |alpha - alpha_zoh_ref| = {err:.3e} rad (budget {tol:.1e})")
+    assert err <= tol
 
 
 @pytest.mark.parametrize("h,t_end", [(1e-3, 1.0), (1e-2, 10.0)])
 def test_alpha_matches_rk45_reference(fmu_path, unzipped, controller_file, h, t_end):
     """Against adaptive RK45 at rtol 1e-10, step by step with the inputs held (on the first
-    second only at 1 ms, to keep the test short; the exact-ZOH test covers the 10 s)."""
+    second only at 1 ms, to keep the test short; the exact-ZOH test covers the 10 s). Here the
+    reference is the less accurate side: RK45 controls its local error to rtol 1e-10 (atol
+    1e-13) per internal step, at least one per communication step, so the budget is
+    N * 1e-10 * scale, about 2e-8 rad for both cases (measured when written: 7e-15 rad at
+    1 ms over 1 s and 1.5e-12 rad at 10 ms over 10 s). The FMU's own 1e-12 is tested against
+    the exact ZOH above."""
     t, temps, elevs = scenario_inputs(h, t_end)
     s = new_slave(fmu_path, unzipped)
     alpha = run(s, h, temps, elevs)[:, 0]
@@ -265,8 +287,10 @@ def test_alpha_matches_rk45_reference(fmu_path, unzipped, controller_file, h, t_
     ref = Reference(controller_file).rk45(h, temps, elevs)
     dt = time.perf_counter() - t0
     err = np.max(np.abs(alpha - ref))
-    print(f"h = {h}, {t_end} s: max |alpha - alpha_rk45| = {err:.3e} rad; solve_ivp took {dt:.2f} s")
-    assert err <= 1e-6
+    tol = _run_tolerance(1e-10, len(temps), ref, elevs)
+    print(f"h = {h}, {t_end} s: max |alpha - alpha_rk45| = {err:.3e} rad (budget {tol:.1e}); "
+          f"solve_ivp took {dt:.2f} s")
+    assert err <= tol
 
 
 def _band_rms(x, h, lo=1.5, hi=4.0):
