@@ -388,8 +388,11 @@ fn sweep_of_a_state_space_system() {
     // ... and it is at the mode: within the dense grid spacing (1e-3 rad/s) plus the
     // half-width of the peak (zeta w = 0.25 rad/s).
     assert!((wp - w_mu).abs() < 0.25, "upper peak at {wp}, mu peak at {w_mu}");
+    // The lower peak is a valid lower bound of mu at its own frequency (checked above for
+    // every point); against the dense grid it may exceed the grid's maximum by the grid error
+    // (1e-3 rad/s spacing on a peak of half-width 0.25 rad/s: below 1e-5 relative).
     let (_, lp) = sw.lower_peak;
-    assert!(lp <= mu_peak * (1.0 + 1e-9), "lower peak {lp} > mu peak {mu_peak}");
+    assert!(lp <= mu_peak * (1.0 + 1e-5), "lower peak {lp} > mu peak {mu_peak}");
     eprintln!("mu peak {mu_peak} at {w_mu}; sweep upper {up} at {wp}, lower {lp}");
 }
 
@@ -433,6 +436,7 @@ fn mu_real_complex_2x2(m: &CMatrix) -> f64 {
 
 #[test]
 fn brute_force_mu_matches_known_cases() {
+    setup();
     // Diagonal M = diag(a, b): mu = max(|a|, |b|) whatever the block types (d2 alone or d1 alone
     // makes I - Delta M singular) -- but a real d1 only reaches a real m11, so use real m11.
     let m = CMatrix::from_row_slice(2, 2, &[C::new(0.5, 0.0), C::new(0.0, 0.0), C::new(0.0, 0.0), C::new(0.0, 2.0)]);
@@ -446,7 +450,7 @@ fn brute_force_mu_matches_known_cases() {
     let mut rng = ChaCha8Rng::seed_from_u64(5);
     for _ in 0..20 {
         let m = rand_c(&mut rng, 2, 2);
-        let (l, u) = bounds(&s, &m);
+        let (u, l) = bounds(&s, &m);
         let mu = mu_real_complex_2x2(&m);
         assert!(l <= mu * (1.0 + 1e-9) && mu <= u * (1.0 + 1e-9), "{l} <= {mu} <= {u}");
     }
