@@ -142,7 +142,9 @@ fn check_multilinear_at_centre(
         }
         let mean = mats
             .iter()
-            .fold(DMatrix::zeros(m_mid.nrows(), m_mid.ncols()), |acc, m| acc + m * w);
+            .fold(DMatrix::zeros(m_mid.nrows(), m_mid.ncols()), |acc, m| {
+                acc + m * w
+            });
         let scale = mats.iter().map(|m| m.norm()).fold(m_mid.norm(), f64::max);
         let diff = (&m_mid - &mean).norm();
         if diff.is_nan() || diff > MULTILINEAR_RTOL * scale {
@@ -686,7 +688,10 @@ mod tests {
         // -1 - 2.5 - 12.5; refused, naming A.
         let e = GeneralizedPlant::from_box(b.clone(), plant_with_a(1e-3, 1e-6)).unwrap_err();
         let msg = e.to_string();
-        assert!(msg.contains("A") && msg.contains("not multilinear"), "{msg}");
+        assert!(
+            msg.contains("A") && msg.contains("not multilinear"),
+            "{msg}"
+        );
         // A curvature just below the tolerance passes, ten times above it fails: the stated
         // bound is the one applied (|A| is at most 6 + 25 a2 1e6 here).
         let scale = 6.0;

@@ -387,12 +387,18 @@ fn sweep_of_a_state_space_system() {
     );
     // ... and it is at the mode: within the dense grid spacing (1e-3 rad/s) plus the
     // half-width of the peak (zeta w = 0.25 rad/s).
-    assert!((wp - w_mu).abs() < 0.25, "upper peak at {wp}, mu peak at {w_mu}");
+    assert!(
+        (wp - w_mu).abs() < 0.25,
+        "upper peak at {wp}, mu peak at {w_mu}"
+    );
     // The lower peak is a valid lower bound of mu at its own frequency (checked above for
     // every point); against the dense grid it may exceed the grid's maximum by the grid error
     // (1e-3 rad/s spacing on a peak of half-width 0.25 rad/s: below 1e-5 relative).
     let (_, lp) = sw.lower_peak;
-    assert!(lp <= mu_peak * (1.0 + 1e-5), "lower peak {lp} > mu peak {mu_peak}");
+    assert!(
+        lp <= mu_peak * (1.0 + 1e-5),
+        "lower peak {lp} > mu peak {mu_peak}"
+    );
     eprintln!("mu peak {mu_peak} at {w_mu}; sweep upper {up} at {wp}, lower {lp}");
 }
 
@@ -413,9 +419,15 @@ fn mu_real_complex_2x2(m: &CMatrix) -> f64 {
         }
         d1.abs().max(((C::new(1.0, 0.0) - m11 * d1) / den).norm())
     };
-    let r = if m22.norm() > 0.0 { 1.0 / m22.norm() } else { 1e6 };
+    let r = if m22.norm() > 0.0 {
+        1.0 / m22.norm()
+    } else {
+        1e6
+    };
     let n = 20000;
-    let xs: Vec<f64> = (0..=n).map(|k| -r + 2.0 * r * k as f64 / n as f64).collect();
+    let xs: Vec<f64> = (0..=n)
+        .map(|k| -r + 2.0 * r * k as f64 / n as f64)
+        .collect();
     let k = (0..xs.len()).fold(0, |b, k| if cost(xs[k]) < cost(xs[b]) { k } else { b });
     let (mut a, mut b) = (xs[k.saturating_sub(1)], xs[(k + 1).min(n)]);
     for _ in 0..100 {
@@ -439,11 +451,29 @@ fn brute_force_mu_matches_known_cases() {
     setup();
     // Diagonal M = diag(a, b): mu = max(|a|, |b|) whatever the block types (d2 alone or d1 alone
     // makes I - Delta M singular) -- but a real d1 only reaches a real m11, so use real m11.
-    let m = CMatrix::from_row_slice(2, 2, &[C::new(0.5, 0.0), C::new(0.0, 0.0), C::new(0.0, 0.0), C::new(0.0, 2.0)]);
+    let m = CMatrix::from_row_slice(
+        2,
+        2,
+        &[
+            C::new(0.5, 0.0),
+            C::new(0.0, 0.0),
+            C::new(0.0, 0.0),
+            C::new(0.0, 2.0),
+        ],
+    );
     assert!((mu_real_complex_2x2(&m) - 2.0).abs() < 1e-12);
     // A purely imaginary m11 with m22 = 0 and no coupling: a real d1 never makes 1 - d1 m11
     // vanish, so mu = 0.
-    let m = CMatrix::from_row_slice(2, 2, &[C::new(0.0, 1.0), C::new(0.0, 0.0), C::new(0.0, 0.0), C::new(0.0, 0.0)]);
+    let m = CMatrix::from_row_slice(
+        2,
+        2,
+        &[
+            C::new(0.0, 1.0),
+            C::new(0.0, 0.0),
+            C::new(0.0, 0.0),
+            C::new(0.0, 0.0),
+        ],
+    );
     assert_eq!(mu_real_complex_2x2(&m), 0.0);
     // Against the bounds on random matrices: lower <= mu <= upper.
     let s = BlockStructure::new(vec![Block::real(1), Block::complex(1)]).unwrap();
@@ -452,7 +482,10 @@ fn brute_force_mu_matches_known_cases() {
         let m = rand_c(&mut rng, 2, 2);
         let (u, l) = bounds(&s, &m);
         let mu = mu_real_complex_2x2(&m);
-        assert!(l <= mu * (1.0 + 1e-9) && mu <= u * (1.0 + 1e-9), "{l} <= {mu} <= {u}");
+        assert!(
+            l <= mu * (1.0 + 1e-9) && mu <= u * (1.0 + 1e-9),
+            "{l} <= {mu} <= {u}"
+        );
     }
 }
 

@@ -29,7 +29,10 @@ fn default_config_is_the_spec_design() {
     assert_eq!(s.plant.rigid.name(), "four_state");
     assert_eq!(s.options.disk_radius, None);
     // The smallest accepted grid has one interior point.
-    let s = DesignConfig::from_toml("grid_points = 3\n").unwrap().setup().unwrap();
+    let s = DesignConfig::from_toml("grid_points = 3\n")
+        .unwrap()
+        .setup()
+        .unwrap();
     assert_eq!(s.grid_points, 3);
 }
 

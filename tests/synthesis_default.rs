@@ -138,7 +138,9 @@ fn sigma_peak_brute_force(m: &[DMatrix<f64>; 4]) -> f64 {
     let i = vals.iter().position(|&v| v == best).unwrap();
     let (mut lo, mut hi) = (grid[i.saturating_sub(1)], grid[(i + 1).min(grid.len() - 1)]);
     for _ in 0..3 {
-        let fine: Vec<f64> = (0..200).map(|k| lo + (hi - lo) * k as f64 / 199.0).collect();
+        let fine: Vec<f64> = (0..200)
+            .map(|k| lo + (hi - lo) * k as f64 / 199.0)
+            .collect();
         let fv: Vec<f64> = fine.iter().map(|&w| sigma_max(m, w)).collect();
         let j = (0..fine.len()).fold(0, |j, k| if fv[k] > fv[j] { k } else { j });
         best = best.max(fv[j]);
@@ -182,9 +184,15 @@ fn independent_frozen_checks(setup: &DesignSetup, o: &RunOutcome) {
         assert!(peak <= gc, "T = {t}: {peak} > gamma_certified {gc}");
         // Lyapunov route on every fifth temperature (a 576 x 576 solve each).
         if k % 5 == 0 {
-            assert!(hurwitz_by_lyapunov(&m[0]), "T = {t}: synthesis loop unstable");
+            assert!(
+                hurwitz_by_lyapunov(&m[0]),
+                "T = {t}: synthesis loop unstable"
+            );
             let m4 = loop_by_blocks(&plant_at_unscaled(&four, t).unwrap(), &kt);
-            assert!(hurwitz_by_lyapunov(&m4[0]), "T = {t}: 4-state loop unstable");
+            assert!(
+                hurwitz_by_lyapunov(&m4[0]),
+                "T = {t}: 4-state loop unstable"
+            );
         }
     }
 }
