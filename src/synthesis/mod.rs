@@ -359,7 +359,7 @@ mod tests {
     #[test]
     fn vertex_loop_check_refuses_unstable_and_nan_abscissa() {
         let stable = first_order(-1.0, 1.0, 1.0);
-        assert!(require_stable_vertex_loops(&[stable.clone()]).is_ok());
+        assert!(require_stable_vertex_loops(std::slice::from_ref(&stable)).is_ok());
         let marginal = first_order(0.0, 1.0, 1.0);
         let e = require_stable_vertex_loops(&[stable.clone(), marginal]).unwrap_err();
         assert!(e.to_string().contains("vertex 1"), "{e}");
