@@ -126,7 +126,7 @@ fn sigma_max(m: &[DMatrix<f64>; 4], w: f64) -> f64 {
 }
 
 /// The largest sigma_max by brute force: a dense log grid (4000 points over 1e-3 .. 1e6
-/// rad/s, spacing 0.35 %), then three rounds of 200-point linear grids between the neighbours
+/// rad/s, spacing 0.52 %), then three rounds of 200-point linear grids between the neighbours
 /// of the best point. Every value is sigma_max at a frequency, so the result is a lower bound
 /// of the norm; the refinement brings it within a grid-resolution error of the peak.
 fn sigma_peak_brute_force(m: &[DMatrix<f64>; 4]) -> f64 {

@@ -276,7 +276,7 @@ def test_alpha_matches_rk45_reference(fmu_path, unzipped, controller_file, h, t_
     second only at 1 ms, to keep the test short; the exact-ZOH test covers the 10 s). Here the
     reference is the less accurate side: RK45 controls its local error to rtol 1e-10 (atol
     1e-13) per internal step, at least one per communication step, so the budget is
-    N * 1e-10 * scale, about 2e-8 rad for both cases (measured when written: 7e-15 rad at
+    N * 1e-10 * scale, 1e-8 rad for both cases (scale 0.1 rad, the elevon step) (measured when written: 7e-15 rad at
     1 ms over 1 s and 1.5e-12 rad at 10 ms over 10 s). The FMU's own 1e-12 is tested against
     the exact ZOH above."""
     t, temps, elevs = scenario_inputs(h, t_end)
