@@ -13,6 +13,7 @@
 pub mod affine;
 pub mod closed_loop;
 pub mod fixture;
+pub mod physical;
 pub mod plant;
 pub mod zoh;
 

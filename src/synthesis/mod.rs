@@ -94,6 +94,7 @@ pub mod certificate;
 pub mod frozen;
 pub mod gamma;
 pub mod lmis;
+pub mod physical;
 pub mod reconstruct;
 pub mod report;
 
