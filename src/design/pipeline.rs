@@ -8,6 +8,7 @@ use crate::controller::ControllerFile;
 use crate::error::{Error, Result};
 use crate::interconnect::{plant_at_unscaled, InterconnectionDesign, ScaledPlant};
 use crate::model::RigidModel;
+use crate::synthesis::physical::{certify_physical_loop, PhysicalOptions, PhysicalOutcome};
 use crate::synthesis::{
     closed_loop, frozen_grid, synthesize_and_certify, CertifiedDesign, FrozenPoint,
 };
@@ -39,6 +40,8 @@ pub struct RunOutcome {
     pub design: CertifiedDesign,
     /// Frozen-temperature checks.
     pub verification: Verification,
+    /// The certificate of the FMU's physical loop (docs/simulation.md §7), stored in `file`.
+    pub physical: PhysicalOutcome,
     /// Wall time of the whole run (s).
     pub elapsed_s: f64,
 }
@@ -66,10 +69,13 @@ pub fn run_design(setup: &DesignSetup, log: &mut dyn FnMut(&str)) -> Result<RunO
         .map_err(|e| with_model_context(e, setup.plant.rigid, p.nx()))?;
     let verification = verify(setup, &sp, &design, log)?;
     let file = controller_file(setup, p, &design)?;
+    // the FMU's loop, built from the file exactly as every reader rebuilds it
+    let physical = certify_physical_loop(&file, &PhysicalOptions::default(), log)?;
     Ok(RunOutcome {
         file,
         design,
         verification,
+        physical,
         elapsed_s: t0.elapsed().as_secs_f64(),
     })
 }

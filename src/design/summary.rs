@@ -34,6 +34,59 @@ pub fn summary(o: &RunOutcome) -> String {
         "closed-loop max Re, 4-state rigid body",
         format!("{:.4e}", v.max_real_four_state),
     );
+    match &o.physical.certificate {
+        Some(pc) => {
+            let w = pc.worst_vertex();
+            row(
+                "FMU physical loop: certified box",
+                format!(
+                    "{} ({} vertices)",
+                    pc.certificate.loop_name,
+                    pc.certificate.vertices.len()
+                ),
+            );
+            row(
+                "  quadratic stability, L2 gain d -> alpha-alpha_des",
+                format!(
+                    "proven, gamma <= {:.6} (SDP {:.6})",
+                    pc.gamma(),
+                    pc.gamma_sdp
+                ),
+            );
+            row(
+                "  min eig P / allowance",
+                format!(
+                    "{:.3e} / {:.1e}",
+                    pc.certificate.p_min_eig, pc.certificate.p_allowance
+                ),
+            );
+            row(
+                "  worst vertex: max eig / allowance",
+                format!(
+                    "vertex {}: {:.3e} / {:.1e}",
+                    w.vertex, w.extreme_eig, w.allowance
+                ),
+            );
+            row(
+                "  balancing cond, multi-affinity defect",
+                format!(
+                    "{:.1e}, {:.1e}",
+                    pc.physical_loop.scaling_condition(),
+                    pc.physical_loop.multi_affine_defect
+                ),
+            );
+        }
+        None => row(
+            "FMU physical loop",
+            "NOT certified (only frozen-T checks)".to_string(),
+        ),
+    }
+    for (which, why) in &o.physical.failures {
+        row(
+            &format!("FMU physical loop, {which:?} box"),
+            format!("not certified: {why}"),
+        );
+    }
     row("controller order", format!("{}", s.controller.order()));
     row(
         "fastest controller pole (rad/s)",
@@ -43,7 +96,13 @@ pub fn summary(o: &RunOutcome) -> String {
         "cond(M), cond(N)",
         format!("{:.3e}, {:.3e}", s.cond_m, s.cond_n),
     );
-    for r in s.solves.iter().chain(std::iter::once(&c.solve)) {
+    let physical_solve = o.physical.certificate.as_ref().map(|p| &p.solve);
+    for r in s
+        .solves
+        .iter()
+        .chain(std::iter::once(&c.solve))
+        .chain(physical_solve)
+    {
         row(
             &format!("solver: {}", r.problem),
             format!(

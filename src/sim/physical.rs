@@ -374,6 +374,12 @@ pub fn physical_loop_vertices(file: &ControllerFile, which: PhysicalBox) -> Resu
     })
 }
 
+/// The systems a stored physical-loop certificate is re-checked on, rebuilt from the file
+/// alone (the box from the certificate's `loop_name`).
+pub fn certificate_systems(file: &ControllerFile, loop_name: &str) -> Result<Vec<StateSpace>> {
+    Ok(physical_loop_vertices(file, PhysicalBox::from_loop_name(loop_name)?)?.vertices)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -1,27 +1,38 @@
-//! The SDP search for the physical loop's certificates (docs/simulation.md §7): one Lyapunov
-//! matrix P for every vertex of [`crate::sim::physical::PhysicalLoop`], for quadratic stability
-//! (`A_i'P + P A_i < 0`) and for an L2-gain bound from elevon_cmd to alpha - alpha_desired (the
-//! bounded-real LMI). The vertex systems and the f64 re-check live outside the SDP feature
-//! ([`crate::sim::physical`], [`crate::lti::rounding`]); this module only finds P.
+//! The SDP search for the physical loop's certificate (docs/simulation.md §7): one Lyapunov
+//! matrix P for every vertex of [`crate::sim::physical::PhysicalLoop`] satisfying the
+//! bounded-real LMI from elevon_cmd to alpha - alpha_desired. That P proves quadratic
+//! stability (the LMI's leading block is `A_i'P + P A_i < 0`) and the L2-gain bound gamma, for
+//! arbitrarily fast variation of T (and of the deltas) in the box. The vertex systems and the
+//! f64 check live outside the SDP feature ([`crate::sim::physical`],
+//! [`crate::certificate::StoredCertificate`]); this module only finds P and gamma.
+//!
+//! Why not a separate quadratic-stability SDP: `min t s.t. I <= P <= tI, A_i'P + P A_i <= -I`
+//! on the default design's loop (24 states) stops with Clarabel NumericalError (gap 1.7e-3 at
+//! t ~ 6e4, with and without equilibration), measured; the loop has two slow modes at
+//! -6.19e-4 rad/s (plant and desired model, coupled through the controller) beside controller
+//! poles of some hundred rad/s, and that normalisation is badly posed for it. The bounded-real
+//! problem converges, and its P proves the stronger claim.
 
 use std::time::Instant;
 
 use nalgebra::DMatrix;
 
 use super::report::SolveReport;
+use crate::certificate::{Claim, StoredCertificate};
+use crate::controller::ControllerFile;
 use crate::error::{Error, Result};
-use crate::lti::bounded_real::{bounded_real_matrix, bounded_real_terms};
 use crate::lti::linalg::sym;
-use crate::lti::rounding::{frobenius, lyapunov_terms, Definiteness, DefinitenessCheck};
 use crate::lti::StateSpace;
 use crate::sdp::{AffineMat, Lmi, Sdp, SdpSettings, Sense};
+use crate::sim::physical::{physical_loop_vertices, PhysicalBox, PhysicalLoop};
 
-/// Options of the physical-loop certificate searches.
+/// Options of the physical-loop certificate search.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PhysicalOptions {
-    /// Strictness margin of the SDP constraints of the L2-gain search.
+    /// Strictness margin of the SDP constraints (well above the rounding allowances, which are
+    /// of order 1e-9 here).
     pub margin: f64,
-    /// Largest total relative enlargement of gamma in the f64 check of the L2-gain search.
+    /// Largest total relative enlargement of gamma in the f64 check.
     pub max_enlargement: f64,
     /// Solver settings.
     pub sdp: SdpSettings,
@@ -37,180 +48,60 @@ impl Default for PhysicalOptions {
     }
 }
 
-/// A P found by one of the searches, with its f64 checks (docs/synthesis.md §7.1).
+/// A bounded-real certificate found for the physical loop, checked in f64.
 #[derive(Debug, Clone)]
-pub struct FoundCertificate {
-    /// The Lyapunov matrix (coordinates of the vertex systems given).
-    pub p: DMatrix<f64>,
-    /// `None` for quadratic stability, the certified gamma for the L2 gain.
-    pub gamma: Option<f64>,
-    /// gamma at the SDP optimum (L2 gain only), before the enlargement the f64 check needed.
-    pub gamma_sdp: Option<f64>,
-    /// P > 0 check.
-    pub p_check: DefinitenessCheck,
-    /// Per vertex: the Lyapunov (QS) or bounded-real (L2) check.
-    pub vertex_checks: Vec<DefinitenessCheck>,
+pub struct PhysicalCertificate {
+    /// The loop's vertex systems (box, coordinates, removed states, multi-affinity defect).
+    pub physical_loop: PhysicalLoop,
+    /// The stored form (claim bounded_real with the certified gamma, P, margins).
+    pub certificate: StoredCertificate,
+    /// gamma at the SDP optimum, before the enlargement the f64 check needed.
+    pub gamma_sdp: f64,
     /// Solver report.
     pub solve: SolveReport,
-    /// Wall time of assembly + solve + check (s).
+    /// Wall time of assembly, solve and check (s).
     pub elapsed_s: f64,
 }
 
-impl FoundCertificate {
-    /// The worst vertex: (index, check).
-    pub fn worst_vertex(&self) -> (usize, DefinitenessCheck) {
-        self.vertex_checks
+impl PhysicalCertificate {
+    /// The certified gamma.
+    pub fn gamma(&self) -> f64 {
+        self.certificate.claim.gamma().expect("bounded-real claim")
+    }
+
+    /// The worst vertex margin (smallest slack).
+    pub fn worst_vertex(&self) -> &crate::certificate::VertexMargin {
+        self.certificate
+            .vertices
             .iter()
-            .copied()
-            .enumerate()
-            .min_by(|a, b| a.1.slack().total_cmp(&b.1.slack()))
+            .min_by(|a, b| a.slack().total_cmp(&b.slack()))
             .expect("at least one vertex")
     }
 }
 
-fn check_dims(systems: &[StateSpace]) -> Result<usize> {
+/// The L2-gain search over the vertex systems: minimize gamma subject to `P >= margin I` and
+/// the bounded-real matrix `<= -margin I` at every vertex, then issue the stored certificate
+/// (its f64 check with the rounding allowances), enlarging gamma in relative steps (1e-9
+/// doubling, up to `max_enlargement`) when the solver's point misses it, as the synthesis
+/// certificate does (docs/synthesis.md §7). Returns `(P, gamma_sdp, certificate, report)`.
+pub fn find_l2_gain(
+    loop_name: &str,
+    systems: &[StateSpace],
+    opts: &PhysicalOptions,
+) -> Result<(f64, StoredCertificate, SolveReport)> {
     let first = systems
         .first()
         .ok_or_else(|| Error::invalid("physical certificate", "no vertex systems"))?;
-    let dims = (first.nx(), first.nu(), first.ny());
+    let (n, m, q) = (first.nx(), first.nu(), first.ny());
     for (i, s) in systems.iter().enumerate() {
-        if (s.nx(), s.nu(), s.ny()) != dims {
+        if (s.nx(), s.nu(), s.ny()) != (n, m, q) {
             return Err(Error::dimension(
                 format!("physical-loop vertex {i}"),
-                format!("{dims:?}"),
+                format!("{:?}", (n, m, q)),
                 format!("{:?}", (s.nx(), s.nu(), s.ny())),
             ));
         }
     }
-    Ok(first.nx())
-}
-
-/// The f64 check of `A_i'P + P A_i < 0` at every vertex and of P > 0.
-pub fn check_quadratic_stability(
-    systems: &[StateSpace],
-    p: &DMatrix<f64>,
-) -> (DefinitenessCheck, Vec<DefinitenessCheck>) {
-    let p_check = DefinitenessCheck::of(p, Definiteness::Positive, frobenius(p));
-    let v = systems
-        .iter()
-        .map(|s| {
-            let pa = p * &s.a;
-            DefinitenessCheck::of(
-                &(&pa + pa.transpose()),
-                Definiteness::Negative,
-                lyapunov_terms(&s.a, p),
-            )
-        })
-        .collect();
-    (p_check, v)
-}
-
-/// The f64 check of the bounded-real matrix at every vertex and of P > 0.
-pub fn check_bounded_real(
-    systems: &[StateSpace],
-    p: &DMatrix<f64>,
-    gamma: f64,
-) -> (DefinitenessCheck, Vec<DefinitenessCheck>) {
-    let p_check = DefinitenessCheck::of(p, Definiteness::Positive, frobenius(p));
-    let v = systems
-        .iter()
-        .map(|s| {
-            DefinitenessCheck::of(
-                &bounded_real_matrix(s, p, gamma),
-                Definiteness::Negative,
-                bounded_real_terms(s, p, gamma),
-            )
-        })
-        .collect();
-    (p_check, v)
-}
-
-/// Quadratic stability over the vertices: minimize t subject to `I <= P <= t I` and
-/// `A_i'P + P A_i <= -I` at every vertex (the normalisation makes the slack of every LMI
-/// one, far above the rounding allowance unless P is very ill-conditioned; t bounds cond P).
-/// The returned P passes the f64 checks with their rounding allowances, else the error names
-/// the failed vertex. An infeasible SDP (no common P: the box is not quadratically stable, or
-/// some vertex is unstable) is an [`Error::Solver`] with the status.
-pub fn find_quadratic_stability(
-    systems: &[StateSpace],
-    sdp_settings: &SdpSettings,
-) -> Result<FoundCertificate> {
-    let t0 = Instant::now();
-    let n = check_dims(systems)?;
-    let eye = DMatrix::<f64>::identity(n, n);
-    let mut sdp = Sdp::new();
-    let pv = sdp.symmetric(n);
-    let t = sdp.scalar();
-    sdp.minimize_scalar(&t, 1.0);
-    let pe = pv.expr();
-    for (i, s) in systems.iter().enumerate() {
-        let mut f = Lmi::new(n);
-        f.add(0, 0, &pe.rmul(&s.a).he().add_const(&eye))?;
-        sdp.constrain(
-            &format!("physical-loop Lyapunov vertex {i}"),
-            f,
-            Sense::Nsd,
-            0.0,
-        );
-    }
-    let mut lo = Lmi::new(n);
-    lo.add(0, 0, &pe.add_const(&-&eye))?;
-    sdp.constrain("P >= I", lo, Sense::Psd, 0.0);
-    let mut hi = Lmi::new(n);
-    hi.add(
-        0,
-        0,
-        &AffineMat::scaled_identity(&t, n, 1.0).add(&pe.scale(-1.0)),
-    )?;
-    sdp.constrain("P <= t I", hi, Sense::Psd, 0.0);
-    let sol = sdp.solve("physical-loop quadratic stability", sdp_settings)?;
-    let solve = SolveReport::from("physical-loop quadratic stability", &sol);
-    let p = sym(&sol.value(&pv));
-    let (p_check, vertex_checks) = check_quadratic_stability(systems, &p);
-    let found = FoundCertificate {
-        p,
-        gamma: None,
-        gamma_sdp: None,
-        p_check,
-        vertex_checks,
-        solve,
-        elapsed_s: t0.elapsed().as_secs_f64(),
-    };
-    refuse_failed(&found, "physical-loop quadratic stability")?;
-    Ok(found)
-}
-
-fn refuse_failed(found: &FoundCertificate, what: &str) -> Result<()> {
-    if !found.p_check.passes() {
-        return Err(Error::numerical(
-            what,
-            format!(
-                "P > 0 fails the f64 check: min eigenvalue {:e}, allowance {:e} (solver {})",
-                found.p_check.extreme_eig, found.p_check.allowance, found.solve.status
-            ),
-        ));
-    }
-    let (i, c) = found.worst_vertex();
-    if !c.passes() {
-        return Err(Error::numerical(
-            what,
-            format!(
-                "vertex {i} fails the f64 check: max eigenvalue {:e}, allowance {:e} (solver {})",
-                c.extreme_eig, c.allowance, found.solve.status
-            ),
-        ));
-    }
-    Ok(())
-}
-
-/// L2-gain bound over the vertices: minimize gamma subject to `P >= margin I` and the
-/// bounded-real matrix `<= -margin I` at every vertex; the f64 check (with its rounding
-/// allowance) is then passed by enlarging gamma in relative steps (1e-9 doubling, up to
-/// `max_enlargement`), as the synthesis certificate does (docs/synthesis.md §7).
-pub fn find_l2_gain(systems: &[StateSpace], opts: &PhysicalOptions) -> Result<FoundCertificate> {
-    let t0 = Instant::now();
-    let n = check_dims(systems)?;
-    let (m, q) = (systems[0].nu(), systems[0].ny());
     let mut sdp = Sdp::new();
     let pv = sdp.symmetric(n);
     let g = sdp.scalar();
@@ -234,62 +125,259 @@ pub fn find_l2_gain(systems: &[StateSpace], opts: &PhysicalOptions) -> Result<Fo
     let mut pl = Lmi::new(n);
     pl.add(0, 0, &pe)?;
     sdp.constrain("P > 0", pl, Sense::Psd, opts.margin);
-    let sol = sdp.solve("physical-loop L2 gain", &opts.sdp)?;
-    let solve = SolveReport::from("physical-loop L2 gain", &sol);
-    let p = sym(&sol.value(&pv));
+    let problem = format!("{loop_name} L2 gain");
+    let sol = sdp.solve(&problem, &opts.sdp)?;
+    let report = SolveReport::from(&problem, &sol);
+    let p: DMatrix<f64> = sym(&sol.value(&pv));
     let gamma_sdp = sol.scalar(&g);
     let mut gamma = gamma_sdp;
     let mut step = 1e-9;
     loop {
-        let (p_check, vertex_checks) = check_bounded_real(systems, &p, gamma);
-        let found = FoundCertificate {
-            p: p.clone(),
-            gamma: Some(gamma),
-            gamma_sdp: Some(gamma_sdp),
-            p_check,
-            vertex_checks,
-            solve: solve.clone(),
-            elapsed_s: t0.elapsed().as_secs_f64(),
-        };
-        if found.p_check.passes() && found.worst_vertex().1.passes() {
-            return Ok(found);
+        match StoredCertificate::issue(loop_name, Claim::BoundedReal { gamma }, &p, systems) {
+            Ok(c) => return Ok((gamma_sdp, c, report)),
+            Err(e) => {
+                step *= 2.0;
+                if step > opts.max_enlargement {
+                    return Err(Error::numerical(
+                        "physical-loop certificate",
+                        format!(
+                            "the solver's P misses the f64 check even with gamma enlarged by                              {:.1e} relative (solver {}): {e}",
+                            opts.max_enlargement, report.status
+                        ),
+                    ));
+                }
+                gamma = gamma_sdp * (1.0 + step);
+            }
         }
-        step *= 2.0;
-        if step > opts.max_enlargement {
-            refuse_failed(&found, "physical-loop L2 gain")?;
-        }
-        gamma = gamma_sdp * (1.0 + step);
     }
+}
+
+/// The physical-loop certificate of `which` for a controller file.
+pub fn certify_box(
+    file: &ControllerFile,
+    which: PhysicalBox,
+    opts: &PhysicalOptions,
+) -> Result<PhysicalCertificate> {
+    let t0 = Instant::now();
+    let physical_loop = physical_loop_vertices(file, which)?;
+    let (gamma_sdp, certificate, solve) =
+        find_l2_gain(which.loop_name(), &physical_loop.vertices, opts)?;
+    Ok(PhysicalCertificate {
+        physical_loop,
+        certificate,
+        gamma_sdp,
+        solve,
+        elapsed_s: t0.elapsed().as_secs_f64(),
+    })
+}
+
+/// The outcome of [`certify_physical_loop`]: the certificate of the largest box that
+/// certifies, and why the uncertain box did not if it did not.
+#[derive(Debug, Clone)]
+pub struct PhysicalOutcome {
+    /// The certificate (uncertain box, else nominal); `None` when neither certifies.
+    pub certificate: Option<PhysicalCertificate>,
+    /// One line per box that failed, with the reason (solver status or failed check).
+    pub failures: Vec<(PhysicalBox, String)>,
+}
+
+/// Certify the FMU's physical loop (docs/simulation.md §7): the uncertain box first (T x
+/// deltas, 16 vertices); if that fails (no common P, or the f64 check), say why and certify the
+/// nominal loop (2 vertices). Errors other than a failed search (a malformed file) propagate.
+pub fn certify_physical_loop(
+    file: &ControllerFile,
+    opts: &PhysicalOptions,
+    log: &mut dyn FnMut(&str),
+) -> Result<PhysicalOutcome> {
+    let mut failures = Vec::new();
+    for which in [PhysicalBox::Uncertain, PhysicalBox::Nominal] {
+        log(&format!(
+            "physical-loop certificate: {} vertices, {}",
+            match which {
+                PhysicalBox::Nominal => 2,
+                PhysicalBox::Uncertain => 16,
+            },
+            which.describe()
+        ));
+        match certify_box(file, which, opts) {
+            Ok(c) => {
+                let w = c.worst_vertex();
+                log(&format!(
+                    "physical-loop certificate: quadratically stable, L2 gain elevon_cmd ->                      alpha - alpha_desired <= {:.6} (SDP {:.6}, {} in {} iterations, {:.1} s);                      min eig P {:.3e} (allowance {:.1e}); worst vertex {} max eig {:.3e}                      (allowance {:.1e}); balancing cond {:.1e}",
+                    c.gamma(),
+                    c.gamma_sdp,
+                    c.solve.status,
+                    c.solve.iterations,
+                    c.elapsed_s,
+                    c.certificate.p_min_eig,
+                    c.certificate.p_allowance,
+                    w.vertex,
+                    w.extreme_eig,
+                    w.allowance,
+                    c.physical_loop.scaling_condition()
+                ));
+                return Ok(PhysicalOutcome {
+                    certificate: Some(c),
+                    failures,
+                });
+            }
+            Err(e @ (Error::Solver { .. } | Error::Numerical { .. })) => {
+                log(&format!(
+                    "physical-loop certificate of {which:?} box failed: {e}"
+                ));
+                failures.push((which, e.to_string()));
+            }
+            Err(e) => return Err(e),
+        }
+    }
+    Ok(PhysicalOutcome {
+        certificate: None,
+        failures,
+    })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::controller::ControllerFile;
-    use crate::sim::physical::{physical_loop_vertices, PhysicalBox};
+    use crate::lti::linalg::eig_range;
+    use crate::sim::fixture;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
 
-    fn controller() -> Option<ControllerFile> {
-        let path = std::env::var("HYPERLPV_CONTROLLER").ok()?;
-        Some(ControllerFile::from_json(&std::fs::read_to_string(path).ok()?).unwrap())
+    fn controller() -> ControllerFile {
+        // HYPERLPV_CONTROLLER=path: a synthesized controller; default: the test fixture
+        match std::env::var("HYPERLPV_CONTROLLER") {
+            Ok(p) if !p.is_empty() => {
+                ControllerFile::from_json(&std::fs::read_to_string(p).unwrap()).unwrap()
+            }
+            _ => fixture::fixture_controller(),
+        }
     }
 
-    fn env_flag(name: &str, default: bool) -> bool {
-        std::env::var(name).map(|v| v == "1").unwrap_or(default)
+    /// The certificate of the controller's physical loop over `which`, P and a rebuilt loop.
+    fn certified(which: PhysicalBox) -> (ControllerFile, PhysicalCertificate) {
+        crate::sdp::single_threaded_blas();
+        let file = controller();
+        let c = certify_box(&file, which, &PhysicalOptions::default()).unwrap();
+        (file, c)
     }
 
-    /// `HYPERLPV_CONTROLLER=target/controller.json cargo test --release --lib
-    /// synthesis::physical::tests::explore -- --ignored --nocapture` (knobs: PHYS_BOX=nominal|
-    /// uncertain, PHYS_CHORDAL, PHYS_EQUIL, PHYS_QS, PHYS_L2 = 0/1)
+    /// Issue, re-check from the file, refuse a perturbed P naming the vertex, and the
+    /// independent route: at random interior (T, delta) the FMU's own assembly (not the
+    /// interpolation) satisfies A'P + PA < 0 with the same P, its frozen eigenvalues are
+    /// stable, and its frozen H-infinity norm is below the certified gamma.
+    #[test]
+    fn uncertain_box_certificate_rechecks_and_holds_inside_the_box() {
+        let (file, c) = certified(PhysicalBox::Uncertain);
+        let w = c.worst_vertex();
+        eprintln!(
+            "gamma {:.6} (sdp {:.6}), min eig P {:e} (allow {:e}), worst vertex {} {:e} \
+             (allow {:e}), cond scaling {:e}, defect {:e}, {} iterations, {:.2} s",
+            c.gamma(),
+            c.gamma_sdp,
+            c.certificate.p_min_eig,
+            c.certificate.p_allowance,
+            w.vertex,
+            w.extreme_eig,
+            w.allowance,
+            c.physical_loop.scaling_condition(),
+            c.physical_loop.multi_affine_defect,
+            c.solve.iterations,
+            c.elapsed_s
+        );
+        assert_eq!(c.certificate.vertices.len(), 16);
+        // the re-check rebuilds the systems from the file alone
+        let rebuilt = physical_loop_vertices(&file, PhysicalBox::Uncertain).unwrap();
+        c.certificate.recheck(&rebuilt.vertices).unwrap();
+        // independent route
+        let p = c.certificate.p_matrix().unwrap();
+        let pbox = &rebuilt.parameters;
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let mut worst_lyap = f64::NEG_INFINITY;
+        for _ in 0..40 {
+            let theta: Vec<f64> = (0..pbox.len())
+                .map(|k| {
+                    pbox.lower()[k] + rng.random::<f64>() * (pbox.upper()[k] - pbox.lower()[k])
+                })
+                .collect();
+            let s = rebuilt.system_at(&file, &theta).unwrap();
+            let pa = &p * &s.a;
+            let lyap = eig_range(&(&pa + pa.transpose())).1;
+            worst_lyap = worst_lyap.max(lyap);
+            assert!(lyap < 0.0, "A'P + PA not negative at {theta:?}: {lyap:e}");
+            let sa =
+                s.a.complex_eigenvalues()
+                    .iter()
+                    .map(|z| z.re)
+                    .fold(f64::MIN, f64::max);
+            assert!(sa < 0.0, "frozen loop unstable at {theta:?}: {sa:e}");
+            let h = crate::lti::hinf::hinf_norm(&s, 1e-6).unwrap();
+            assert!(
+                h.value <= c.gamma(),
+                "frozen norm {} > gamma {} at {theta:?}",
+                h.value,
+                c.gamma()
+            );
+        }
+        eprintln!("worst interior lambda_max(A'P + PA) = {worst_lyap:e}");
+        // a perturbed P (still positive definite: a large weight on one state) is refused,
+        // naming the vertex
+        let mut bad = c.certificate.clone();
+        let big = 1e3 * p.norm();
+        bad.p[0][0] += big;
+        assert!(eig_range(&bad.p_matrix().unwrap()).0 > 0.0);
+        let e = bad.recheck(&rebuilt.vertices).unwrap_err().to_string();
+        assert!(e.contains("vertex") && e.contains("bounded-real"), "{e}");
+        eprintln!("perturbed P: {e}");
+    }
+
+    /// Negative case: a destabilizing modification of the controller (its state matrix
+    /// shifted by +100 I, which puts closed-loop poles in the right half-plane) is refused by the stored certificate's re-check (naming a
+    /// vertex), and the search on the modified file finds no certificate.
+    #[test]
+    fn destabilized_controller_is_refused() {
+        let (file, c) = certified(PhysicalBox::Nominal);
+        let mut bad = file.clone();
+        for v in &mut bad.vertices {
+            for (i, row) in v.controller.A.iter_mut().enumerate() {
+                row[i] += 100.0;
+            }
+        }
+        let l = physical_loop_vertices(&bad, PhysicalBox::Nominal).unwrap();
+        let unstable = l
+            .vertices
+            .iter()
+            .any(|s| s.a.complex_eigenvalues().iter().any(|z| z.re >= 0.0));
+        assert!(unstable, "the modification should destabilize the loop");
+        let e = c.certificate.recheck(&l.vertices).unwrap_err().to_string();
+        assert!(e.contains("vertex"), "{e}");
+        let found = certify_box(&bad, PhysicalBox::Nominal, &PhysicalOptions::default());
+        assert!(
+            found.is_err(),
+            "a certificate for the modified loop (unstable: {unstable})"
+        );
+        eprintln!(
+            "unstable vertex loop: {unstable}; search: {}",
+            found.unwrap_err()
+        );
+    }
+    /// Measurement run: `HYPERLPV_CONTROLLER=target/controller.json cargo test --release --lib
+    /// synthesis::physical::tests::measure -- --ignored --nocapture` (PHYS_BOX=nominal|uncertain,
+    /// PHYS_CHORDAL=0/1, PHYS_VERBOSE=1).
     #[test]
     #[ignore]
-    fn explore() {
+    fn measure() {
         crate::sdp::single_threaded_blas();
-        let file = controller().expect("HYPERLPV_CONTROLLER");
-        let settings = SdpSettings {
-            chordal: env_flag("PHYS_CHORDAL", true),
-            equilibrate: env_flag("PHYS_EQUIL", true),
-            verbose: env_flag("PHYS_VERBOSE", false),
-            ..SdpSettings::default()
+        let flag =
+            |name: &str, default: bool| std::env::var(name).map(|v| v == "1").unwrap_or(default);
+        let file = controller();
+        let opts = PhysicalOptions {
+            sdp: SdpSettings {
+                chordal: flag("PHYS_CHORDAL", true),
+                verbose: flag("PHYS_VERBOSE", false),
+                ..SdpSettings::default()
+            },
+            ..Default::default()
         };
         let boxes = match std::env::var("PHYS_BOX").as_deref() {
             Ok("nominal") => vec![PhysicalBox::Nominal],
@@ -297,46 +385,30 @@ mod tests {
             _ => vec![PhysicalBox::Nominal, PhysicalBox::Uncertain],
         };
         for which in boxes {
-            let l = physical_loop_vertices(&file, which).unwrap();
-            println!(
-                "{which:?}: n = {}, removed {:?}, cond scaling {:e}, defect {:e}",
-                l.vertices[0].nx(),
-                l.output_only_states,
-                l.scaling_condition(),
-                l.multi_affine_defect
-            );
-            println!("  scaling {:?}", l.scaling.as_slice());
-            if env_flag("PHYS_QS", true) {
-                match find_quadratic_stability(&l.vertices, &settings) {
-                    Ok(c) => {
-                        let (i, w) = c.worst_vertex();
-                        println!(
-                            "  QS: {:?} {} it, {:.3}s, min eig P {:e}, |P| {:e}, worst vertex {i} {:e} allow {:e}",
-                            c.solve.status, c.solve.iterations, c.elapsed_s, c.p_check.extreme_eig,
-                            frobenius(&c.p), w.extreme_eig, w.allowance
-                        );
-                    }
-                    Err(e) => println!("  QS failed: {e}"),
+            match certify_box(&file, which, &opts) {
+                Ok(c) => {
+                    let w = c.worst_vertex();
+                    println!(
+                        "{which:?}: n {}, gamma {:.6} (sdp {:.6}), {} {} it, {:.2} s (clarabel \
+                         {:.2} s), min eig P {:e} allow {:e}, worst vertex {} {:e} allow {:e}, \
+                         cond scaling {:e}, defect {:e}",
+                        c.physical_loop.vertices[0].nx(),
+                        c.gamma(),
+                        c.gamma_sdp,
+                        c.solve.status,
+                        c.solve.iterations,
+                        c.elapsed_s,
+                        c.solve.solve_time_s,
+                        c.certificate.p_min_eig,
+                        c.certificate.p_allowance,
+                        w.vertex,
+                        w.extreme_eig,
+                        w.allowance,
+                        c.physical_loop.scaling_condition(),
+                        c.physical_loop.multi_affine_defect
+                    );
                 }
-            }
-            if env_flag("PHYS_L2", true) {
-                let opts = PhysicalOptions {
-                    sdp: settings,
-                    ..Default::default()
-                };
-                match find_l2_gain(&l.vertices, &opts) {
-                    Ok(c) => {
-                        let (i, w) = c.worst_vertex();
-                        let (_, lyap) = check_quadratic_stability(&l.vertices, &c.p);
-                        let wl = lyap.iter().map(|c| c.slack()).fold(f64::MAX, f64::min);
-                        println!(
-                            "  L2: gamma {:?} (sdp {:?}) {:?} {} it, {:.3}s (clarabel {:.3}s), min eig P {:e}, |P| {:e}, worst vertex {i} {:e} allow {:e}; Lyapunov slack of that P {wl:e}",
-                            c.gamma, c.gamma_sdp, c.solve.status, c.solve.iterations, c.elapsed_s,
-                            c.solve.solve_time_s, c.p_check.extreme_eig, frobenius(&c.p), w.extreme_eig, w.allowance
-                        );
-                    }
-                    Err(e) => println!("  L2 failed: {e}"),
-                }
+                Err(e) => println!("{which:?}: failed: {e}"),
             }
         }
     }
