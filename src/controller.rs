@@ -151,12 +151,24 @@ pub struct Certificates {
     /// coordinates: plant states, then controller states). Its claim is gamma_certified.
     /// Absent only in the test fixture (`crate::sim::fixture`), which proves nothing.
     pub synthesis: Option<StoredCertificate>,
+    /// The bounded-real certificate of the FMU's physical loop (docs/simulation.md §7):
+    /// elevon_cmd -> alpha - alpha_desired of the 4-state rigid body + elastic mode + desired
+    /// model + K(T), altitude states removed, balanced coordinates. Its `loop_name` names the
+    /// box (`fmu_physical_loop_uncertain`: T x deltas, 16 vertices; `_nominal`: T, 2).
+    /// Proves quadratic stability and the L2 gain for arbitrarily fast variation in the box.
+    /// Absent when no certificate was found (synth says why) and in the test fixture.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub physical_loop: Option<StoredCertificate>,
 }
 
 impl Certificates {
     /// The certificates present, with the key they are stored under.
     pub fn present(&self) -> Vec<(&'static str, &StoredCertificate)> {
-        self.synthesis.iter().map(|c| ("synthesis", c)).collect()
+        self.synthesis
+            .iter()
+            .map(|c| ("synthesis", c))
+            .chain(self.physical_loop.iter().map(|c| ("physical_loop", c)))
+            .collect()
     }
 }
 
@@ -289,6 +301,12 @@ impl ControllerFile {
     pub fn certificate_systems(&self, key: &str) -> Result<Vec<StateSpace>> {
         match key {
             "synthesis" => self.synthesis_closed_loops(),
+            "physical_loop" => {
+                let c = self.certificates.physical_loop.as_ref().ok_or_else(|| {
+                    Error::invalid("certificates.physical_loop", "no such certificate")
+                })?;
+                crate::sim::physical::certificate_systems(self, &c.loop_name)
+            }
             _ => Err(Error::invalid(
                 "certificates",
                 format!("no systems known for a certificate `{key}`"),

@@ -57,6 +57,23 @@ pub fn run(args: AnalyzeArgs) -> Result<()> {
             a.gamma_opt
         ),
     }
+    match &a.physical_loop_certificate {
+        Some(c) => {
+            println!(
+                "FMU physical loop certificate ({}, {} vertices, re-checked on load): {}",
+                c.loop_name, c.vertices, c.proves
+            );
+            println!("  loop: {}", c.description);
+            println!(
+                "  smallest slack over the rounding allowance: {:.3e}",
+                c.min_slack
+            );
+        }
+        None => println!(
+            "FMU physical loop: no certificate in the file (its stability is checked at frozen \
+             temperatures only)"
+        ),
+    }
     println!();
     println!(
         "{:>8} | {:>9} {:>9} {:>11} | {:>11} | {:>17} | {:>17}",

@@ -87,7 +87,10 @@ pub fn controller_file(
             backoff: setup.options.backoff,
             gamma_opt_with_disk: syn.gamma_opt_with_disk,
         },
-        certificates: Certificates { synthesis: None },
+        certificates: Certificates {
+            synthesis: None,
+            physical_loop: None,
+        },
     };
     let loops = file.synthesis_closed_loops()?;
     if loops != design.closed_loops {

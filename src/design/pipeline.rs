@@ -71,6 +71,7 @@ pub fn run_design(setup: &DesignSetup, log: &mut dyn FnMut(&str)) -> Result<RunO
     let file = controller_file(setup, p, &design)?;
     // the FMU's loop, built from the file exactly as every reader rebuilds it
     let physical = certify_physical_loop(&file, &PhysicalOptions::default(), log)?;
+    let file = with_physical_certificate(file, &physical)?;
     Ok(RunOutcome {
         file,
         design,
@@ -78,6 +79,17 @@ pub fn run_design(setup: &DesignSetup, log: &mut dyn FnMut(&str)) -> Result<RunO
         physical,
         elapsed_s: t0.elapsed().as_secs_f64(),
     })
+}
+
+/// Store the physical-loop certificate (if one was found) in the file and re-validate, which
+/// re-checks it on the systems rebuilt from the file alone.
+fn with_physical_certificate(
+    mut file: ControllerFile,
+    physical: &PhysicalOutcome,
+) -> Result<ControllerFile> {
+    file.certificates.physical_loop = physical.certificate.as_ref().map(|c| c.certificate.clone());
+    file.validate()?;
+    Ok(file)
 }
 
 /// Name the synthesis model in a solver or numerical failure.

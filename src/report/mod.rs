@@ -288,6 +288,24 @@ pub fn generate(dir: &Path, sl: &ScheduledLoop, a: &Analysis) -> Result<Summary>
         },
         note: "different rigid body and B_e, C_e (unpublished in the seed); the 5 % frequency channel alone has open-loop gain 0.05 i/|r| ~ 2 at the hot vertex".into(),
     });
+    rows.push(SummaryRow {
+        item: "FMU physical loop (4-state rigid body + elastic + desired model + K(T))".into(),
+        seed: "-".into(),
+        this_project: match &a.physical_loop_certificate {
+            Some(c) => match c.l2_gain_bound {
+                Some(g) => format!(
+                    "certified quadratically stable, L2 gain elevon_cmd -> alpha - alpha_desired <= {g:.4} ({} vertices)",
+                    c.vertices
+                ),
+                None => format!("certified quadratically stable ({} vertices)", c.vertices),
+            },
+            None => "not certified (frozen-temperature checks only)".into(),
+        },
+        note: match &a.physical_loop_certificate {
+            Some(c) => format!("{}; any T(t) however fast; altitude excluded (output-only integrator); mu, frozen norms and modes in this table are frozen-temperature checks only", c.description),
+            None => "mu, frozen norms and modes in this table are frozen-temperature checks only".into(),
+        },
+    });
     let last = a.temperatures.len() - 1;
     rows.push(SummaryRow {
         item: "mu upper bound, cold".into(),

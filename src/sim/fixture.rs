@@ -93,7 +93,10 @@ pub fn fixture_controller() -> ControllerFile {
             backoff: 0.0,
             gamma_opt_with_disk: false,
         },
-        certificates: Certificates { synthesis: None },
+        certificates: Certificates {
+            synthesis: None,
+            physical_loop: None,
+        },
     }
 }
 

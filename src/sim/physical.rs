@@ -374,6 +374,52 @@ pub fn physical_loop_vertices(file: &ControllerFile, which: PhysicalBox) -> Resu
     })
 }
 
+/// What a controller file's physical-loop certificate proves, in words and numbers (for
+/// `analyze`, the report and the FMU documentation; the certificate was re-checked when the
+/// file was opened).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct PhysicalClaim {
+    /// The stored certificate's `loop_name` (names the box).
+    pub loop_name: String,
+    /// Which loop and which box, in words.
+    pub description: String,
+    /// Number of vertices checked (16: T x deltas; 2: nominal).
+    pub vertices: usize,
+    /// The certified L2-gain bound elevon_cmd -> alpha - alpha_desired (rad/rad), if the claim
+    /// is bounded-real.
+    pub l2_gain_bound: Option<f64>,
+    /// The smallest slack of the re-checked certificate over its rounding allowances.
+    pub min_slack: f64,
+    /// The claim in one sentence.
+    pub proves: String,
+}
+
+/// The physical-loop claim of a (validated) controller file; `None` when it carries none.
+pub fn physical_claim(file: &ControllerFile) -> Option<PhysicalClaim> {
+    let c = file.certificates.physical_loop.as_ref()?;
+    let which = PhysicalBox::from_loop_name(&c.loop_name).ok()?;
+    let gamma = c.claim.gamma();
+    let proves = match gamma {
+        Some(g) => format!(
+            "quadratically stable (one Lyapunov matrix for every vertex) with L2 gain from \
+             elevon_cmd to alpha - alpha_desired at most {g:.6}, for any trajectory in the box \
+             however fast; altitude states excluded (output-only integrators)"
+        ),
+        None => "quadratically stable (one Lyapunov matrix for every vertex), for any \
+                 trajectory in the box however fast; altitude states excluded (output-only \
+                 integrators)"
+            .to_string(),
+    };
+    Some(PhysicalClaim {
+        loop_name: c.loop_name.clone(),
+        description: which.describe().to_string(),
+        vertices: c.vertices.len(),
+        l2_gain_bound: gamma,
+        min_slack: c.min_slack(),
+        proves,
+    })
+}
+
 /// The systems a stored physical-loop certificate is re-checked on, rebuilt from the file
 /// alone (the box from the certificate's `loop_name`).
 pub fn certificate_systems(file: &ControllerFile, loop_name: &str) -> Result<Vec<StateSpace>> {

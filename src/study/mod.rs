@@ -228,6 +228,10 @@ pub struct Analysis {
     pub certified_loop: Option<String>,
     /// The smallest slack of the re-checked certificate over its rounding allowances.
     pub certificate_min_slack: Option<f64>,
+    /// The FMU physical loop's certificate (re-checked on load): loop, box, claim, L2 bound;
+    /// `None` when the file carries none. Everything per temperature in this struct is checked
+    /// at frozen temperatures only.
+    pub physical_loop_certificate: Option<crate::sim::physical::PhysicalClaim>,
     /// Least-damped closed-loop mode in the structural band (1-5 Hz) of the physical loop
     /// (full rigid body + elastic mode + K(T)), per temperature; NaN if none.
     pub closed_loop_mode_hz: Vec<f64>,
@@ -280,6 +284,7 @@ pub fn analyze(
             .synthesis
             .as_ref()
             .map(|c| c.min_slack()),
+        physical_loop_certificate: crate::sim::physical::physical_claim(&sl.file),
         closed_loop_mode_hz: Vec::with_capacity(nt),
         closed_loop_damping: Vec::with_capacity(nt),
         open_loop_mode_hz: Vec::with_capacity(nt),
