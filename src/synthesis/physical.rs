@@ -203,7 +203,7 @@ pub fn certify_physical_loop(
             Ok(c) => {
                 let w = c.worst_vertex();
                 log(&format!(
-                    "physical-loop certificate: quadratically stable, L2 gain elevon_cmd ->                      alpha - alpha_desired <= {:.6} (SDP {:.6}, {} in {} iterations, {:.1} s);                      min eig P {:.3e} (allowance {:.1e}); worst vertex {} max eig {:.3e}                      (allowance {:.1e}); balancing cond {:.1e}",
+ "physical-loop certificate: quadratically stable, L2 gain elevon_cmd -> alpha - alpha_desired <= {:.6} (SDP {:.6}, {} in {} iterations, {:.1} s); min eig P {:.3e} (allowance {:.1e}); worst vertex {} max eig {:.3e} (allowance {:.1e}); balancing cond {:.1e}",
                     c.gamma(),
                     c.gamma_sdp,
                     c.solve.status,
@@ -254,10 +254,39 @@ mod tests {
         }
     }
 
-    /// The certificate of the controller's physical loop over `which`, P and a rebuilt loop.
+    /// The certificate of the controller's physical loop over `which`: the one stored in the
+    /// file when it carries one for that box (a synthesized controller: re-checked, not
+    /// searched again), else searched now (the fixture).
     fn certified(which: PhysicalBox) -> (ControllerFile, PhysicalCertificate) {
         crate::sdp::single_threaded_blas();
         let file = controller();
+        if let Some(stored) = file
+            .certificates
+            .physical_loop
+            .as_ref()
+            .filter(|c| c.loop_name == which.loop_name())
+        {
+            let physical_loop = physical_loop_vertices(&file, which).unwrap();
+            let c = PhysicalCertificate {
+                physical_loop,
+                certificate: stored.clone(),
+                gamma_sdp: f64::NAN,
+                solve: SolveReport {
+                    problem: "stored".into(),
+                    status: crate::sdp::SdpStatus::Solved,
+                    iterations: 0,
+                    primal_residual: f64::NAN,
+                    dual_residual: f64::NAN,
+                    solve_time_s: 0.0,
+                    setup_time_s: 0.0,
+                    n_vars: 0,
+                    n_rows: 0,
+                    first_attempt: None,
+                },
+                elapsed_s: 0.0,
+            };
+            return (file, c);
+        }
         let c = certify_box(&file, which, &PhysicalOptions::default()).unwrap();
         (file, c)
     }
