@@ -259,11 +259,14 @@ fn reduce_and_scale(sys: &StateSpace, kept: &[usize], t: &DVector<f64>) -> State
     }
 }
 
+/// Picks one matrix of a system (for the entrywise probe comparison).
+type Pick = fn(&StateSpace) -> &DMatrix<f64>;
+
 /// Deterministic interior probe points, in normalized box coordinates in (0, 1).
 const PROBES: [[f64; 4]; 3] = [
     [0.5, 0.5, 0.5, 0.5],
     [0.237, 0.811, 0.129, 0.652],
-    [0.903, 0.318, 0.774, 0.061],
+    [0.903, 0.327, 0.774, 0.061],
 ];
 
 /// Largest entrywise defect of `direct` against `interp`, relative to `scale` (the
@@ -304,7 +307,7 @@ pub fn multi_affine_defect(
             .collect();
         let w = parameters.vertex_weights(&theta)?;
         let direct = eval(&theta)?;
-        let pairs: [(&DMatrix<f64>, fn(&StateSpace) -> &DMatrix<f64>); 4] = [
+        let pairs: [(&DMatrix<f64>, Pick); 4] = [
             (&direct.a, |s| &s.a),
             (&direct.b, |s| &s.b),
             (&direct.c, |s| &s.c),
