@@ -1,8 +1,10 @@
 //! `hyperlpv` command-line interface: one subcommand per job, each in `src/cli/`.
 
+use std::io::Write;
+
 use clap::{Parser, Subcommand};
 
-use hyperlpv::cli;
+use hyperlpv::cli::{self, CliError};
 
 #[derive(Parser)]
 #[command(name = "hyperlpv", version = concat!(env!("CARGO_PKG_VERSION"), " (", env!("HYPERLPV_GIT_REV"), ")"),
@@ -31,15 +33,24 @@ fn main() {
     // SAFETY: no other thread exists yet.
     unsafe { std::env::set_var("OPENBLAS_NUM_THREADS", "1") };
     let args = Cli::parse();
+    // Every subcommand writes its report through `out`, so a write error comes back as an
+    // error instead of the panic of `println!` (docs/README.md "Command-line conventions").
+    let mut out = std::io::stdout().lock();
     let result = match args.command {
-        Command::Model(a) => cli::model::run(a),
-        Command::Synth(a) => cli::synth::run(a),
-        Command::Fmu(a) => cli::fmu::run(a),
-        Command::Analyze(a) => cli::analyze::run(a),
-        Command::Report(a) => cli::report::run(a),
-    };
-    if let Err(e) = result {
-        eprintln!("hyperlpv: error: {e}");
-        std::process::exit(1);
+        Command::Model(a) => cli::model::run(a, &mut out),
+        Command::Synth(a) => cli::synth::run(a, &mut out),
+        Command::Fmu(a) => cli::fmu::run(a, &mut out),
+        Command::Analyze(a) => cli::analyze::run(a, &mut out),
+        Command::Report(a) => cli::report::run(a, &mut out),
+    }
+    .and_then(|()| out.flush().map_err(CliError::from));
+    match result {
+        Ok(()) => {}
+        // the reader closed the pipe (`hyperlpv model | head -1`): it wanted no more output
+        Err(e) if e.is_broken_pipe() => std::process::exit(0),
+        Err(e) => {
+            cli::note(format_args!("hyperlpv: error: {e}"));
+            std::process::exit(1);
+        }
     }
 }

@@ -1,10 +1,10 @@
 //! `hyperlpv analyze`: the robustness numbers of a controller file (certified gamma, frozen
 //! norms, mu bounds and their frequencies per temperature, closed-loop modes), text or JSON.
 
+use std::io::Write;
 use std::path::PathBuf;
 
-use super::{analyze_with_progress, DEFAULT_CONTROLLER};
-use crate::error::Result;
+use super::{analyze_with_progress, CliResult, DEFAULT_CONTROLLER};
 use crate::study::{open_controller, AnalyzeOptions};
 
 /// Arguments of `hyperlpv analyze`.
@@ -22,27 +22,31 @@ pub struct AnalyzeArgs {
 }
 
 /// Run `hyperlpv analyze`.
-pub fn run(args: AnalyzeArgs) -> Result<()> {
+pub fn run(args: AnalyzeArgs, out: &mut dyn Write) -> CliResult {
     let sl = open_controller(&args.controller)?;
     let a = analyze_with_progress(&sl, &AnalyzeOptions::with_grids(args.coarse)?)?;
     if args.json {
-        println!(
+        writeln!(
+            out,
             "{}",
             serde_json::to_string_pretty(&a).expect("analysis serializes")
-        );
+        )?;
         return Ok(());
     }
-    println!(
+    writeln!(
+        out,
         "controller: {} (order {})",
         args.controller.display(),
         a.controller_order
-    );
-    println!(
+    )?;
+    writeln!(
+        out,
         "gamma_certified = {:.6}   (synthesis LMI bound gamma_opt = {:.6})",
         a.gamma_certified, a.gamma_opt
-    );
-    println!();
-    println!(
+    )?;
+    writeln!(out)?;
+    writeln!(
+        out,
         "{:>8} | {:>9} {:>9} {:>11} | {:>11} | {:>17} | {:>17}",
         "T degF",
         "mu upper",
@@ -51,9 +55,10 @@ pub fn run(args: AnalyzeArgs) -> Result<()> {
         "frozen Hinf",
         "closed loop Hz/z",
         "open loop Hz/z"
-    );
+    )?;
     for i in 0..a.temperatures.len() {
-        println!(
+        writeln!(
+            out,
             "{:>8.0} | {:>9.4} {:>9.4} {:>11.3} | {:>11.4} | {:>8.3} {:>8.4} | {:>8.3} {:>8.4}",
             a.temperatures[i],
             a.mu_upper_peak[i],
@@ -64,10 +69,10 @@ pub fn run(args: AnalyzeArgs) -> Result<()> {
             a.closed_loop_damping[i],
             a.open_loop_mode_hz[i],
             a.open_loop_damping[i]
-        );
+        )?;
     }
     for n in &a.notes {
-        println!("note: {n}");
+        writeln!(out, "note: {n}")?;
     }
     Ok(())
 }

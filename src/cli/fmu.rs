@@ -3,8 +3,10 @@
 //! `./target/fmu/HypersonicLPV.fmu`, and `HypersonicLPVController.fmu` beside it). The work
 //! is in [`crate::fmu::package`]; this file parses the arguments and prints.
 
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
+use super::{note, CliResult};
 use crate::error::{Error, Result};
 use crate::fmu::package;
 use crate::sim::fixture;
@@ -38,23 +40,28 @@ pub struct FmuArgs {
 fn synthesize(out: &Path, config: Option<&Path>) -> Result<Vec<u8>> {
     let setup = crate::design::load_setup(config)?;
     let outcome = crate::design::run_design(&setup, &mut super::progress_log(false))?;
-    eprint!("{}", crate::design::summary(&outcome));
+    note(format_args!(
+        "{}",
+        crate::design::summary(&outcome).trim_end()
+    ));
     let mut text = outcome.file.to_json();
     text.push('\n');
     let copy = out.with_file_name("controller.json");
     crate::files::write_atomically(&copy, &text)?;
-    eprintln!(
+    note(format_args!(
         "hyperlpv fmu: synthesized controller written to {}",
         copy.display()
-    );
+    ));
     Ok(text.into_bytes())
 }
 
 /// Run `hyperlpv fmu`.
-pub fn run(args: FmuArgs) -> Result<()> {
-    let out = args.out.unwrap_or_else(package::default_out);
+pub fn run(args: FmuArgs, out: &mut dyn Write) -> CliResult {
+    let fmu_out = args.out.unwrap_or_else(package::default_out);
     let bytes = if args.fixture_controller {
-        eprintln!("hyperlpv fmu: packaging the TEST FIXTURE controller (not synthesized)");
+        note(format_args!(
+            "hyperlpv fmu: packaging the TEST FIXTURE controller (not synthesized)"
+        ));
         fixture::fixture_controller().to_json().into_bytes()
     } else if let Some(p) = &args.controller {
         std::fs::read(p).map_err(|e| Error::Io {
@@ -62,21 +69,21 @@ pub fn run(args: FmuArgs) -> Result<()> {
             reason: e.to_string(),
         })?
     } else {
-        synthesize(&out, args.config.as_deref())?
+        synthesize(&fmu_out, args.config.as_deref())?
     };
     // refuse early what fmi2Instantiate would refuse
     package::check_controller(&bytes)?;
     let library = package::locate_library(args.library.as_deref())?;
     if library.header.is_none() {
-        eprintln!(
+        note(format_args!(
             "hyperlpv fmu: note: no C header {} found beside {}: the FMUs are packaged without it",
             package::HEADER_FILE,
             library.path.display()
-        );
+        ));
     }
-    let written = package::package_all(&out, &bytes, &library, &package::generation_info())?;
+    let written = package::package_all(&fmu_out, &bytes, &library, &package::generation_info())?;
     for p in written {
-        println!("wrote {}", p.display());
+        writeln!(out, "wrote {}", p.display())?;
     }
     Ok(())
 }

@@ -1,7 +1,9 @@
 //! `hyperlpv model`: the default model at a glance (Table 2 check beside the seed's values,
 //! the augmented rigid-body poles, the generalized-plant dimensions), as text or JSON.
 
-use crate::error::Result;
+use std::io::Write;
+
+use super::CliResult;
 use crate::model::overview::{overview, Pole};
 use crate::model::rigid;
 
@@ -14,47 +16,55 @@ pub struct ModelArgs {
 }
 
 /// Run `hyperlpv model`.
-pub fn run(args: ModelArgs) -> Result<()> {
+pub fn run(args: ModelArgs, out: &mut dyn Write) -> CliResult {
     let r = overview()?;
     if args.json {
-        println!(
+        writeln!(
+            out,
             "{}",
             serde_json::to_string_pretty(&r).expect("report serializes")
-        );
+        )?;
         return Ok(());
     }
-    println!("Elastic mode (seed Table 2)");
-    println!(
+    writeln!(out, "Elastic mode (seed Table 2)")?;
+    writeln!(
+        out,
         "  {:>8} | {:>10} {:>9} | {:>10} {:>9}",
         "T degF", "omega Hz", "zeta", "seed Hz", "seed zeta"
-    );
+    )?;
     for row in &r.table_2 {
-        println!(
+        writeln!(
+            out,
             "  {:>8.0} | {:>10.4} {:>9.5} | {:>10.1} {:>9.3}",
             row.temperature_deg_f, row.omega_hz, row.zeta, row.seed_omega_hz, row.seed_zeta
-        );
+        )?;
     }
-    println!("  (the seed's Table 2 is rounded; its A_e(T) gives the left columns)");
-    println!();
-    println!(
+    writeln!(
+        out,
+        "  (the seed's Table 2 is rounded; its A_e(T) gives the left columns)"
+    )?;
+    writeln!(out)?;
+    writeln!(
+        out,
         "Rigid body (Parker et al. 2007, Mach 8, V = {} ft/s, alpha = {} deg)",
         rigid::TRIM_VELOCITY_FT_S,
         rigid::TRIM_ALPHA_DEG
-    );
+    )?;
     let fmt = |p: &[Pole]| {
         p.iter()
             .map(|z| format!("{:+.6} {:+.6}j", z.re, z.im))
             .collect::<Vec<_>>()
             .join(", ")
     };
-    println!("  open-loop poles:  {}", fmt(&r.rigid_open_loop_poles));
-    println!(
+    writeln!(out, "  open-loop poles:  {}", fmt(&r.rigid_open_loop_poles))?;
+    writeln!(
+        out,
         "  augmented poles (k_alpha = {}, k_q = {}): {}",
         r.stability_augmentation[0],
         r.stability_augmentation[1],
         fmt(&r.rigid_augmented_poles)
-    );
-    println!("  altitude h: pole at 0, a declared marginal state");
-    println!();
+    )?;
+    writeln!(out, "  altitude h: pole at 0, a declared marginal state")?;
+    writeln!(out)?;
     Ok(())
 }

@@ -1,9 +1,9 @@
 //! `hyperlpv report`: the paper-reproduction report (figures and summaries) of a controller.
 
+use std::io::Write;
 use std::path::PathBuf;
 
-use super::{analyze_with_progress, DEFAULT_CONTROLLER};
-use crate::error::Result;
+use super::{analyze_with_progress, CliResult, DEFAULT_CONTROLLER};
 use crate::study::{open_controller, AnalyzeOptions};
 
 /// Arguments of `hyperlpv report`.
@@ -21,15 +21,15 @@ pub struct ReportArgs {
 }
 
 /// Run `hyperlpv report`.
-pub fn run(args: ReportArgs) -> Result<()> {
+pub fn run(args: ReportArgs, out: &mut dyn Write) -> CliResult {
     let sl = open_controller(&args.controller)?;
     let a = analyze_with_progress(&sl, &AnalyzeOptions::with_grids(args.coarse)?)?;
     let s = crate::report::generate(&args.out, &sl, &a)?;
-    println!("| item | seed value | this project |");
-    println!("|---|---|---|");
+    writeln!(out, "| item | seed value | this project |")?;
+    writeln!(out, "|---|---|---|")?;
     for r in &s.rows {
-        println!("| {} | {} | {} |", r.item, r.seed, r.this_project);
+        writeln!(out, "| {} | {} | {} |", r.item, r.seed, r.this_project)?;
     }
-    println!("report written to {}", args.out.display());
+    writeln!(out, "report written to {}", args.out.display())?;
     Ok(())
 }

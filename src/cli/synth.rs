@@ -1,9 +1,10 @@
 //! `hyperlpv synth [--config design.toml] [--out PATH]`: synthesize, certify, verify and write
 //! the controller file. The pipeline is [`crate::design`]; this file parses and prints.
 
+use std::io::Write;
 use std::path::PathBuf;
 
-use crate::error::Result;
+use super::CliResult;
 
 /// Arguments of `hyperlpv synth`.
 #[derive(Debug, clap::Args)]
@@ -20,17 +21,18 @@ pub struct SynthArgs {
 }
 
 /// Run `hyperlpv synth`.
-pub fn run(args: SynthArgs) -> Result<()> {
+pub fn run(args: SynthArgs, out: &mut dyn Write) -> CliResult {
     let setup = crate::design::load_setup(args.config.as_deref())?;
     let outcome = crate::design::run_design(&setup, &mut super::progress_log(args.quiet))?;
     let mut text = outcome.file.to_json();
     text.push('\n');
     crate::files::write_atomically(&args.out, &text)?;
-    println!(
+    writeln!(
+        out,
         "hyperlpv synth: certified design ({} rigid model)",
         setup.plant.rigid.name()
-    );
-    print!("{}", crate::design::summary(&outcome));
-    println!("  controller file: {}", args.out.display());
+    )?;
+    write!(out, "{}", crate::design::summary(&outcome))?;
+    writeln!(out, "  controller file: {}", args.out.display())?;
     Ok(())
 }
