@@ -57,6 +57,7 @@ pub fn from_rows(field: &str, rows: &Rows, nrows: usize, ncols: usize) -> Result
 /// Controller matrices at one vertex, physical units (inputs y = [alpha_meas, alpha_des] rad,
 /// output u rad).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 #[allow(non_snake_case)]
 pub struct ControllerMatrices {
     /// Controller state matrix A_K.
@@ -72,6 +73,7 @@ pub struct ControllerMatrices {
 /// The generalized plant at one vertex as the controller file stores it (rows; docs/interconnection.md §2
 /// channels, states in the synthesis coordinates).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 #[allow(non_snake_case)]
 pub struct PlantRows {
     /// A at this vertex (scaled synthesis state coordinates).
@@ -96,6 +98,7 @@ pub struct PlantRows {
 
 /// One vertex of the parameter box with its controller and generalized plant.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Vertex {
     /// The corner's parameter values (must equal the box corner of this index,
     /// docs/controller-file.md §3).
@@ -108,6 +111,7 @@ pub struct Vertex {
 
 /// Every design choice the controller came from (docs/controller-file.md §4). Filled by synthesis.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Design {
     /// W_p as (numerator, denominator) polynomial coefficients, highest power first.
     pub w_p: (Vec<f64>, Vec<f64>),
@@ -135,6 +139,7 @@ pub struct Design {
 
 /// The whole controller file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct ControllerFile {
     /// Schema version, [`FORMAT_VERSION`].
     pub format_version: u32,
@@ -160,12 +165,81 @@ pub struct ControllerFile {
     pub design: Design,
 }
 
+impl Design {
+    /// The rules of the design TOML (`crate::model::checks`, the same functions), naming the
+    /// key: levels finite and >= 0, W_n > 0, W_p and W_k proper and stable, the desired mode
+    /// valid, a known rigid synthesis model, a positive disk radius, back-off >= 0
+    /// (docs/controller-file.md §4).
+    pub fn validate(&self) -> Result<()> {
+        use crate::model::checks::{nonneg, positive, stable_weight_polynomials};
+        stable_weight_polynomials("design.w_p", &self.w_p.0, &self.w_p.1)?;
+        stable_weight_polynomials("design.w_k", &self.w_k.0, &self.w_k.1)?;
+        nonneg("design.damping_uncertainty", self.damping_uncertainty)?;
+        nonneg("design.frequency_uncertainty", self.frequency_uncertainty)?;
+        nonneg("design.w_c", self.w_c)?;
+        positive("design.w_n", self.w_n)?;
+        positive("design.desired_frequency_hz", self.desired_frequency_hz)?;
+        positive("design.desired_damping", self.desired_damping)?;
+        crate::model::DesiredMode {
+            frequency_hz: self.desired_frequency_hz,
+            damping: self.desired_damping,
+        }
+        .validate()
+        .map_err(|e| Error::invalid("design.desired_damping", e.to_string()))?;
+        let known = [
+            "short_period",
+            "four_state",
+            crate::sim::fixture::FIXTURE_MARK,
+        ];
+        if !known.contains(&self.rigid_synthesis_model.as_str()) {
+            return Err(Error::invalid(
+                "design.rigid_synthesis_model",
+                format!(
+                    "expected \"short_period\" or \"four_state\", got {:?}",
+                    self.rigid_synthesis_model
+                ),
+            ));
+        }
+        if let Some(r) = self.disk_radius_rad_s {
+            positive("design.disk_radius_rad_s", r)?;
+        }
+        nonneg("design.backoff", self.backoff)?;
+        Ok(())
+    }
+}
+
+/// The serde_json error of `text` in words a user can act on: JSON has no NaN or Infinity,
+/// so a file holding them gets "expected value"; say which token it was (keeping the line and
+/// column).
+fn json_error(text: &str, e: serde_json::Error) -> Error {
+    let token = (e.line() > 0)
+        .then(|| text.lines().nth(e.line() - 1))
+        .flatten()
+        .and_then(|l| l.get(e.column().saturating_sub(1)..))
+        .and_then(|rest| {
+            let rest = rest.trim_start_matches('-');
+            ["NaN", "nan", "Infinity", "inf"]
+                .into_iter()
+                .find(|t| rest.starts_with(t))
+        });
+    let reason = match token {
+        Some(t) => format!(
+            "{t} at line {} column {} is not a number JSON allows (JSON numbers are finite; \
+             NaN and Infinity cannot be stored)",
+            e.line(),
+            e.column()
+        ),
+        None => e.to_string(),
+    };
+    Error::invalid("controller file", reason)
+}
+
 impl ControllerFile {
-    /// Parse and validate a controller file (format version, vertex count 2^n, shapes,
-    /// finiteness, vertex parameters at the box corners).
+    /// Parse and validate a controller file (unknown keys refused, format version, vertex
+    /// count 2^n, shapes, finiteness, vertex parameters at the box corners, the design block
+    /// by [`Design::validate`]).
     pub fn from_json(text: &str) -> Result<Self> {
-        let f: ControllerFile = serde_json::from_str(text)
-            .map_err(|e| Error::invalid("controller file", e.to_string()))?;
+        let f: ControllerFile = serde_json::from_str(text).map_err(|e| json_error(text, e))?;
         f.validate()?;
         Ok(f)
     }
@@ -223,7 +297,7 @@ impl ControllerFile {
             }
             self.vertex_controller(i)?;
         }
-        Ok(())
+        self.design.validate()
     }
 
     /// The parameter box (names and bounds); refused when a parameter has no width.

@@ -425,14 +425,42 @@ def test_out_of_range_or_nonfinite_temperature_is_refused_and_the_run_goes_on(fm
     s.freeInstance()
 
 
-def test_tampered_controller_is_refused(fmu_path, tmp_path):
-    d = Path(extract(str(fmu_path), unzipdir=str(tmp_path / "t")))
-    ctrl = d / "resources" / "controller.json"
-    ctrl.write_bytes(ctrl.read_bytes().replace(b"\n", b"\n ", 1))
+def test_reformatted_controller_is_accepted_a_changed_one_refused(fmu_path, tmp_path):
+    """The GUID hashes the controller's parsed content (src/fmu/guid.rs): reformatting
+    resources/controller.json (indentation, a trailing newline, key order) keeps the FMU
+    working; changing one value (the last digit of gamma_certified) makes fmi2Instantiate
+    refuse it with a GUID mismatch."""
     md = read_model_description(str(fmu_path))
-    s = FMU2Slave(guid=md.guid, unzipDirectory=str(d), modelIdentifier="HypersonicLPV", instanceName="t")
-    with pytest.raises(Exception):
+
+    def instantiate_with(tag, edit):
+        d = Path(extract(str(fmu_path), unzipdir=str(tmp_path / tag)))
+        ctrl = d / "resources" / "controller.json"
+        ctrl.write_text(edit(ctrl.read_text()))
+        s = FMU2Slave(guid=md.guid, unzipDirectory=str(d), modelIdentifier="HypersonicLPV",
+                      instanceName=tag)
         s.instantiate()
+        return s
+
+    reformatted = [
+        lambda t: t.replace("\n", "\n ", 1) + "\n\n",
+        lambda t: json.dumps(json.loads(t), sort_keys=True),
+    ]
+    for k, edit in enumerate(reformatted):
+        s = instantiate_with(f"ws{k}", edit)
+        s.setupExperiment(startTime=0.0)
+        s.enterInitializationMode()
+        s.exitInitializationMode()
+        s.doStep(currentCommunicationPoint=0.0, communicationStepSize=1e-3)
+        s.terminate()
+        s.freeInstance()
+
+    def change_value(t):
+        v = json.loads(t)
+        v["gamma_certified"] = np.nextafter(v["gamma_certified"], np.inf)
+        return json.dumps(v, indent=2)
+
+    with pytest.raises(Exception):
+        instantiate_with("value", change_value)
 
 
 def test_controller_fmu_matches_an_independent_zoh_of_the_controller(controller_path, controller_file,

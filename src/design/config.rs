@@ -31,7 +31,9 @@ use serde::Deserialize;
 
 use crate::error::{Error, Result};
 use crate::interconnect::InterconnectionDesign;
-use crate::model::{DesiredMode, HypersonicModel, RigidModel, UncertaintyLevels, Weights, Zpk};
+use crate::model::{
+    checks, DesiredMode, HypersonicModel, RigidModel, UncertaintyLevels, Weights, Zpk,
+};
 use crate::synthesis::SynthesisOptions;
 
 #[derive(Debug, Clone, Default, Deserialize)]
@@ -91,25 +93,11 @@ pub struct DesignSetup {
 }
 
 fn nonneg(key: &str, v: Option<f64>, default: f64) -> Result<f64> {
-    let v = v.unwrap_or(default);
-    if !v.is_finite() || v < 0.0 {
-        return Err(Error::invalid(
-            key,
-            format!("must be finite and >= 0, got {v}"),
-        ));
-    }
-    Ok(v)
+    checks::nonneg(key, v.unwrap_or(default))
 }
 
 fn positive(key: &str, v: Option<f64>, default: f64) -> Result<f64> {
-    let v = v.unwrap_or(default);
-    if !v.is_finite() || v <= 0.0 {
-        return Err(Error::invalid(
-            key,
-            format!("must be finite and > 0, got {v}"),
-        ));
-    }
-    Ok(v)
+    checks::positive(key, v.unwrap_or(default))
 }
 
 fn zpk(key: &str, z: Option<Zpk>, default: Zpk) -> Result<Zpk> {
@@ -128,13 +116,7 @@ fn zpk(key: &str, z: Option<Zpk>, default: Zpk) -> Result<Zpk> {
             format!("non-finite value {}", z.gain),
         ));
     }
-    if let Some(p) = z.poles.iter().find(|p| **p >= 0.0) {
-        return Err(Error::invalid(
-            format!("{key}.poles"),
-            format!("weights must be stable, got a pole at {p}"),
-        ));
-    }
-    z.tf(key)?;
+    checks::stable_weight(&format!("{key}.poles"), &z.tf(key)?)?;
     Ok(z)
 }
 

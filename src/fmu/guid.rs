@@ -1,11 +1,15 @@
 //! The GUID of an FMU: a hash of the canonical text of its variable table and of the
-//! controller bytes, so that the table, the modelDescription.xml and the controller in
-//! `resources/` can never disagree (`fmi2Instantiate` recomputes it).
+//! canonical form of its controller file, so that the table, the modelDescription.xml and the
+//! controller in `resources/` can never disagree (`fmi2Instantiate` recomputes it with the
+//! same [`guid`] the packager wrote, docs/fmu.md). The controller's canonical form is its
+//! parsed content re-serialized, so reformatting the file (whitespace, a trailing newline, key
+//! order, `1.0` vs `1.00`) keeps the GUID and any change of a value does not.
 
 use sha2::{Digest, Sha256};
 
 use super::model::ModelInfo;
 use super::variables::INTERFACE_VERSION;
+use crate::controller::ControllerFile;
 
 /// Shortest round-trip representation of a double, as xs:double wants it.
 pub fn fmt_f(v: f64) -> String {
@@ -45,13 +49,32 @@ pub fn sha256_hex(bytes: &[u8]) -> String {
     d.iter().map(|b| format!("{b:02x}")).collect()
 }
 
-/// The GUID: SHA-256 of the canonical variable table and the controller bytes' SHA-256,
-/// formatted as `{8-4-4-4-12}` from its first 16 bytes.
+/// The canonical form of a controller file: the parsed [`ControllerFile`] re-serialized with
+/// [`ControllerFile::to_json`] (fixed key order and indentation, shortest round-trip numbers).
+/// `None` when the bytes do not parse as a controller file (they have no canonical form).
+pub fn canonical_controller(controller_bytes: &[u8]) -> Option<String> {
+    let text = std::str::from_utf8(controller_bytes).ok()?;
+    let file: ControllerFile = serde_json::from_str(text).ok()?;
+    Some(file.to_json())
+}
+
+/// What the GUID hashes of the controller: the SHA-256 of its canonical form, or, for bytes
+/// that do not parse, of the bytes themselves (a GUID no packaged FMU has, since the packager
+/// refuses such a file; the instantiation then reports the mismatch).
+fn controller_digest(controller_bytes: &[u8]) -> String {
+    match canonical_controller(controller_bytes) {
+        Some(c) => format!("controller canonical sha256 {}", sha256_hex(c.as_bytes())),
+        None => format!("controller sha256 {}", sha256_hex(controller_bytes)),
+    }
+}
+
+/// The GUID: SHA-256 of the canonical variable table and of the controller's digest (its
+/// canonical form's SHA-256), formatted as `{8-4-4-4-12}` from its first 16 bytes. The one
+/// definition, used by the packager (modelDescription.xml) and by fmi2Instantiate.
 pub fn guid(model: &ModelInfo, controller_bytes: &[u8]) -> String {
     let mut h = Sha256::new();
     h.update(canonical_table(model).as_bytes());
-    h.update(b"controller sha256 ");
-    h.update(sha256_hex(controller_bytes).as_bytes());
+    h.update(controller_digest(controller_bytes).as_bytes());
     let d = h.finalize();
     let x: String = d.iter().take(16).map(|b| format!("{b:02x}")).collect();
     format!(
@@ -79,8 +102,47 @@ mod tests {
     }
 
     #[test]
+    fn formatting_keeps_the_guid_values_change_it() {
+        use crate::fmu::models::{by_guid, MODELS};
+        let file = crate::sim::fixture::fixture_controller();
+        let pretty = file.to_json();
+        let value: serde_json::Value = serde_json::from_str(&pretty).unwrap();
+        let reformatted = [
+            format!("{pretty}\n"),                                   // a trailing newline
+            format!("\n  {}\r\n", pretty.replace('\n', "\r\n    ")), // CRLF, indentation
+            serde_json::to_string(&file).unwrap(),                   // compact
+            value.to_string(),                                       // keys sorted alphabetically
+            pretty.replace("\"backoff\": 0.0", "\"backoff\": 0.000e0"), // a number respelled
+        ];
+        for m in MODELS {
+            let g = guid(m, pretty.as_bytes());
+            for (k, r) in reformatted.iter().enumerate() {
+                assert!(*r != pretty, "variant {k} differs from the file");
+                assert_eq!(guid(m, r.as_bytes()), g, "variant {k}");
+                // the instantiation's lookup accepts the reformatted file for this GUID
+                assert_eq!(
+                    by_guid(&g, r.as_bytes()).unwrap().model_identifier,
+                    m.model_identifier
+                );
+            }
+            // a value change (the last bit of a controller entry), a design change: another GUID
+            let mut f = file.clone();
+            let a = &mut f.vertices[0].controller.A[0][0];
+            *a = f64::from_bits(a.to_bits() + 1);
+            assert_ne!(guid(m, f.to_json().as_bytes()), g);
+            let mut f = file.clone();
+            f.design.w_n *= 2.0;
+            assert_ne!(guid(m, f.to_json().as_bytes()), g);
+            assert!(by_guid(&g, f.to_json().as_bytes()).is_none());
+            // bytes that do not parse: a GUID of their own
+            assert_ne!(guid(m, &pretty.as_bytes()[1..]), g);
+        }
+    }
+
+    #[test]
     fn guid_definition_unchanged() {
-        // the values of the definition before the tables moved to src/fmu/models/
+        // the values of the definition before the tables moved to src/fmu/models/ (for bytes
+        // that are no controller file the definition hashes the bytes, as it always did)
         assert_eq!(
             guid(&closed_loop::INFO, b"{}"),
             "{0888d22d-c73e-e523-01d8-90a23233ecb0}"

@@ -279,6 +279,26 @@ pub struct SetReport {
     pub parameters_changed: bool,
 }
 
+/// Why `v` cannot be set into `var`, in the words of the log (docs/fmu.md): not a finite
+/// number, or the value and the bound it is outside of; `None` when it is accepted.
+fn refusal(var: &VarDef, v: f64) -> Option<String> {
+    if !v.is_finite() {
+        return Some("not a finite number".to_string());
+    }
+    let range = || {
+        format!(
+            "[{}, {}]",
+            var.min.map_or("-inf".into(), |m| m.to_string()),
+            var.max.map_or("+inf".into(), |m| m.to_string())
+        )
+    };
+    match (var.min, var.max) {
+        (Some(m), _) if v < m => Some(format!("below the minimum {m}: outside {}", range())),
+        (_, Some(m)) if v > m => Some(format!("above the maximum {m}: outside {}", range())),
+        _ => None,
+    }
+}
+
 impl VariableStore {
     /// The start values of `vars` (outputs 0).
     pub fn new(vars: &'static [VarDef]) -> Self {
@@ -375,16 +395,10 @@ impl VariableStore {
         let mut report = SetReport::default();
         for (k, v) in idx.iter().zip(values) {
             let var = self.vars[*k];
-            let bad = !v.is_finite()
-                || var.min.is_some_and(|m| *v < m)
-                || var.max.is_some_and(|m| *v > m);
-            if bad {
+            if let Some(reason) = refusal(&var, *v) {
                 report.discarded.push(format!(
-                    "value {v} for '{}' refused (outside [{}, {}] or non-finite); keeping {}",
-                    var.name,
-                    var.min.map_or("-inf".into(), |m| m.to_string()),
-                    var.max.map_or("+inf".into(), |m| m.to_string()),
-                    self.values[*k]
+                    "value {v} for '{}' refused ({reason}); keeping {}",
+                    var.name, self.values[*k]
                 ));
             } else {
                 if var.causality == Causality::Parameter && self.values[*k] != *v {
@@ -476,8 +490,30 @@ mod tests {
             )
             .unwrap();
         assert_eq!(r.discarded.len(), 1);
+        assert_eq!(
+            r.discarded[0],
+            "value 6000 for 'temperature' refused (above the maximum 5000: outside [0, 5000]); keeping 0"
+        );
         assert!(!r.parameters_changed);
         assert_eq!((s.at(t), s.at(e)), (0.0, 0.1));
+        // the reason given is the actual one: below the minimum, or not a number at all
+        let r = s
+            .set(
+                VarType::Real,
+                &[vr::TEMPERATURE, vr::TEMPERATURE, vr::TEMPERATURE],
+                &[-1.5, f64::NAN, f64::INFINITY],
+                Phase::Simulation,
+            )
+            .unwrap();
+        assert_eq!(
+            r.discarded,
+            vec![
+                "value -1.5 for 'temperature' refused (below the minimum 0: outside [0, 5000]); keeping 0",
+                "value NaN for 'temperature' refused (not a finite number); keeping 0",
+                "value inf for 'temperature' refused (not a finite number); keeping 0",
+            ]
+        );
+        assert!(!r.discarded.iter().any(|m| m.contains("or non-finite")));
         let r = s
             .set(
                 VarType::Real,

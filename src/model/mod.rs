@@ -2,6 +2,7 @@
 //! augmentation, the temperature-dependent elastic mode, its uncertainty, the design weights
 //! and the desired model. Every number lives once, in the submodule named for it.
 
+pub mod checks;
 pub mod desired;
 pub mod elastic;
 pub mod overview;

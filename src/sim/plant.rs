@@ -120,24 +120,12 @@ pub fn from_model_and_design(design: &crate::controller::Design) -> Result<Physi
     let model = HypersonicModel::default();
     let r = rigid::augmented(rigid::RigidModel::Full)?;
     let e = model.elastic()?;
+    // the one validation of the design block (the design TOML's rules)
+    design.validate()?;
     let desired = DesiredMode {
         frequency_hz: design.desired_frequency_hz,
         damping: design.desired_damping,
     };
-    desired.validate()?;
-    let levels = [
-        ("design.damping_uncertainty", design.damping_uncertainty),
-        ("design.frequency_uncertainty", design.frequency_uncertainty),
-        ("design.w_c", design.w_c),
-    ];
-    for (name, v) in levels {
-        if !(v.is_finite() && v >= 0.0) {
-            return Err(Error::invalid(
-                name,
-                format!("must be finite and >= 0, got {v}"),
-            ));
-        }
-    }
     let e0 = e.eval(&[0.0])?;
     let p = PhysicalPlant {
         a_r: r.a,
