@@ -74,20 +74,36 @@ fn example_design_file_spells_out_the_defaults() {
     let from_file = DesignConfig::from_toml(&text).unwrap().setup().unwrap();
     let default = DesignConfig::default().setup().unwrap();
     assert_eq!(format!("{from_file:?}"), format!("{default:?}"));
-    // every top-level key of the design file appears in the example
-    for key in [
-        "rigid_synthesis_model",
-        "temperature_range",
-        "pole_region",
-        "disk_radius_rad_s",
-        "backoff",
-        "kappa",
-        "grid_points",
-        "method",
-        "[uncertainty]",
-        "[weights]",
-        "[desired]",
-    ] {
-        assert!(text.contains(key), "examples/design.toml lacks {key}");
+    // every key of the schema appears in the example: the schema's own list of fields,
+    // read from serde's refusal of an unknown key at each level (so a key added to
+    // DesignConfig without an example line fails here)
+    let example: toml::Table = toml::from_str(&text).unwrap();
+    let fields = |probe: &str| -> Vec<String> {
+        let e = DesignConfig::from_toml(probe).unwrap_err().to_string();
+        let list = e
+            .split("expected one of ")
+            .nth(1)
+            .unwrap_or_else(|| panic!("no field list in: {e}"));
+        list.split(',')
+            .filter_map(|f| f.split('`').nth(1).map(str::to_string))
+            .collect()
+    };
+    let top = fields("not_a_key = 1\n");
+    assert!(
+        top.len() >= 11 && top.contains(&"method".to_string()),
+        "{top:?}"
+    );
+    for key in &top {
+        let v = example
+            .get(key)
+            .unwrap_or_else(|| panic!("examples/design.toml lacks the key {key}"));
+        if let Some(table) = v.as_table() {
+            for sub in fields(&format!("[{key}]\nnot_a_key = 1\n")) {
+                assert!(
+                    table.contains_key(&sub),
+                    "examples/design.toml lacks the key {key}.{sub}"
+                );
+            }
+        }
     }
 }

@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 
 use super::{note, CliResult};
 use crate::error::{Error, Result};
-use crate::fmu::package;
+use crate::fmu::{cross_check, package};
 use crate::sim::fixture;
 
 /// Arguments of `hyperlpv fmu`.
@@ -33,6 +33,11 @@ pub struct FmuArgs {
     /// beside this program or in ../lib/, else built with cargo in the source tree.
     #[arg(long)]
     pub library: Option<PathBuf>,
+    /// Also write the fmi-cross-check files of each FMU under DIR
+    /// (fmus/2.0/cs/linux64/hyperlpv/VERSION/MODEL/: MODEL.fmu, MODEL_in.csv, MODEL_ref.csv,
+    /// MODEL_ref.opt, README.md).
+    #[arg(long, value_name = "DIR")]
+    pub cross_check: Option<PathBuf>,
 }
 
 /// Synthesize and certify the controller (as `hyperlpv synth` does), keep a copy as
@@ -82,8 +87,24 @@ pub fn run(args: FmuArgs, out: &mut dyn Write) -> CliResult {
         ));
     }
     let written = package::package_all(&fmu_out, &bytes, &library, &package::generation_info())?;
-    for p in written {
+    for p in &written {
         writeln!(out, "wrote {}", p.display())?;
+    }
+    if let Some(dir) = &args.cross_check {
+        let fmus: Vec<_> = package::outputs(&fmu_out)
+            .into_iter()
+            .filter(|(_, p)| written.contains(p))
+            .collect();
+        let dirs = cross_check::write_tree(
+            dir,
+            &cross_check::Layout::FMI2,
+            &fmus,
+            &bytes,
+            &cross_check::Experiment::default(),
+        )?;
+        for d in dirs {
+            writeln!(out, "wrote cross-check files in {}", d.display())?;
+        }
     }
     Ok(())
 }

@@ -2,11 +2,14 @@
 //! ([`model`]), the models themselves and their registry ([`models`]), the generic variable
 //! vocabulary ([`variables`]), the GUID ([`guid`]), and, for the `hyperlpv` program only
 //! (feature `cli`), the typed modelDescription.xml ([`description`]), the documentation
-//! ([`documentation`]) and the packaging into `.fmu` archives ([`package`]).
+//! ([`documentation`]), the packaging into `.fmu` archives ([`package`]) and the
+//! fmi-cross-check packages ([`cross_check`]).
 //!
 //! Nothing here depends on the SDP solver: the FMU's cdylib compiles this module with the
 //! library's default features off.
 
+#[cfg(feature = "cli")]
+pub mod cross_check;
 #[cfg(feature = "cli")]
 pub mod description;
 #[cfg(feature = "cli")]
