@@ -96,11 +96,14 @@ impl Experiment {
         let n = (span / self.step_s).round();
         let every = (self.output_interval_s / self.step_s).round();
         let on_grid = |a: f64, b: f64| (a - b).abs() <= 1e-9 * b.abs().max(1.0);
-        if !(span > 0.0 && self.step_s > 0.0 && n >= 1.0 && every >= 1.0)
-            || !on_grid(n * self.step_s, span)
-            || !on_grid(every * self.step_s, self.output_interval_s)
-            || (n as usize) % (every as usize) != 0
-        {
+        let ok = span > 0.0
+            && self.step_s > 0.0
+            && n >= 1.0
+            && every >= 1.0
+            && on_grid(n * self.step_s, span)
+            && on_grid(every * self.step_s, self.output_interval_s)
+            && (n as usize) % (every as usize) == 0;
+        if !ok {
             return Err(Error::invalid(
                 "cross-check experiment",
                 format!(
