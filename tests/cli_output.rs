@@ -8,16 +8,18 @@ fn hyperlpv() -> Command {
     Command::new(env!("CARGO_BIN_EXE_hyperlpv"))
 }
 
-/// Run with standard output a pipe whose read end is already closed: every write is EPIPE.
+/// Run with standard output a pipe whose read end is closed right after the start (long
+/// before the program has computed anything to print), so its writes get EPIPE. Should the
+/// program ever write first, the write lands in the pipe buffer and the assertions still hold.
 fn run_into_closed_pipe(args: &[&str]) -> std::process::Output {
-    let (reader, writer) = std::io::pipe().expect("pipe");
-    drop(reader);
-    hyperlpv()
+    let mut child = hyperlpv()
         .args(args)
-        .stdout(writer)
+        .stdout(Stdio::piped())
         .stderr(Stdio::piped())
-        .output()
-        .expect("runs hyperlpv")
+        .spawn()
+        .expect("runs hyperlpv");
+    drop(child.stdout.take());
+    child.wait_with_output().expect("hyperlpv ends")
 }
 
 fn run_into_dev_full(args: &[&str]) -> std::process::Output {
