@@ -80,12 +80,16 @@ fn example_design_file_spells_out_the_defaults() {
     let example: toml::Table = toml::from_str(&text).unwrap();
     let fields = |probe: &str| -> Vec<String> {
         let e = DesignConfig::from_toml(probe).unwrap_err().to_string();
+        // serde: "unknown field `x`, expected one of `a`, `b`, `c`" or "expected `a` or `b`"
         let list = e
-            .split("expected one of ")
+            .split("unknown field `not_a_key`, expected ")
             .nth(1)
             .unwrap_or_else(|| panic!("no field list in: {e}"));
-        list.split(',')
-            .filter_map(|f| f.split('`').nth(1).map(str::to_string))
+        let list = list.lines().next().unwrap();
+        list.split('`')
+            .skip(1)
+            .step_by(2)
+            .map(str::to_string)
             .collect()
     };
     let top = fields("not_a_key = 1\n");
