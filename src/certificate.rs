@@ -57,6 +57,7 @@ impl Claim {
 /// The margin of the check at one vertex: the largest eigenvalue of the vertex matrix
 /// (bounded-real, or A'P + PA) and the rounding allowance it must stay below (negated).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct VertexMargin {
     /// The vertex index (box corner, docs/controller-file.md §3).
     pub vertex: usize,
@@ -79,6 +80,7 @@ impl VertexMargin {
 
 /// A certificate as the controller file stores it (docs/controller-file.md §5).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct StoredCertificate {
     /// Which closed loop, in words (inputs -> outputs, model).
     pub loop_name: String,

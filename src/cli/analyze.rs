@@ -1,10 +1,10 @@
 //! `hyperlpv analyze`: the robustness numbers of a controller file (certified gamma, frozen
 //! norms, mu bounds and their frequencies per temperature, closed-loop modes), text or JSON.
 
+use std::io::Write;
 use std::path::PathBuf;
 
-use super::{analyze_with_progress, DEFAULT_CONTROLLER};
-use crate::error::Result;
+use super::{analyze_with_progress, CliResult, DEFAULT_CONTROLLER};
 use crate::study::{open_controller, AnalyzeOptions};
 
 /// Arguments of `hyperlpv analyze`.
@@ -22,60 +22,73 @@ pub struct AnalyzeArgs {
 }
 
 /// Run `hyperlpv analyze`.
-pub fn run(args: AnalyzeArgs) -> Result<()> {
+pub fn run(args: AnalyzeArgs, out: &mut dyn Write) -> CliResult {
     let sl = open_controller(&args.controller)?;
     let a = analyze_with_progress(&sl, &AnalyzeOptions::with_grids(args.coarse)?)?;
     if args.json {
-        println!(
+        writeln!(
+            out,
             "{}",
             serde_json::to_string_pretty(&a).expect("analysis serializes")
-        );
+        )?;
         return Ok(());
     }
-    println!(
+    writeln!(
+        out,
         "controller: {} (order {})",
         args.controller.display(),
         a.controller_order
-    );
+    )?;
     match (a.gamma_certified, &a.certified_loop) {
         (Some(g), Some(l)) => {
-            println!(
+            writeln!(
+                out,
                 "gamma_certified = {g:.6}   (synthesis LMI bound gamma_opt = {:.6})",
                 a.gamma_opt
-            );
-            println!("  certified (re-checked on load, for any T(t)) for: {l}");
-            println!(
+            )?;
+            writeln!(
+                out,
+                "  certified (re-checked on load, for any T(t)) for: {l}"
+            )?;
+            writeln!(
+                out,
                 "  smallest slack over the rounding allowance: {:.3e}",
                 a.certificate_min_slack.unwrap_or(f64::NAN)
-            );
-            println!(
+            )?;
+            writeln!(
+                out,
                 "  everything below is checked at frozen temperatures only (frozen norms, mu, modes)"
-            );
+            )?;
         }
-        _ => println!(
+        _ => writeln!(
+            out,
             "gamma_certified: none (test fixture, no certificate; gamma_opt field = {:.6})",
             a.gamma_opt
-        ),
+        )?,
     }
     match &a.physical_loop_certificate {
         Some(c) => {
-            println!(
+            writeln!(
+                out,
                 "FMU physical loop certificate ({}, {} vertices, re-checked on load): {}",
                 c.loop_name, c.vertices, c.proves
-            );
-            println!("  loop: {}", c.description);
-            println!(
+            )?;
+            writeln!(out, "  loop: {}", c.description)?;
+            writeln!(
+                out,
                 "  smallest slack over the rounding allowance: {:.3e}",
                 c.min_slack
-            );
+            )?;
         }
-        None => println!(
+        None => writeln!(
+            out,
             "FMU physical loop: no certificate in the file (its stability is checked at frozen \
              temperatures only)"
-        ),
+        )?,
     }
-    println!();
-    println!(
+    writeln!(out)?;
+    writeln!(
+        out,
         "{:>8} | {:>9} {:>9} {:>11} | {:>11} | {:>17} | {:>17}",
         "T degF",
         "mu upper",
@@ -84,9 +97,10 @@ pub fn run(args: AnalyzeArgs) -> Result<()> {
         "frozen Hinf",
         "closed loop Hz/z",
         "open loop Hz/z"
-    );
+    )?;
     for i in 0..a.temperatures.len() {
-        println!(
+        writeln!(
+            out,
             "{:>8.0} | {:>9.4} {:>9.4} {:>11.3} | {:>11.4} | {:>8.3} {:>8.4} | {:>8.3} {:>8.4}",
             a.temperatures[i],
             a.mu_upper_peak[i],
@@ -97,10 +111,10 @@ pub fn run(args: AnalyzeArgs) -> Result<()> {
             a.closed_loop_damping[i],
             a.open_loop_mode_hz[i],
             a.open_loop_damping[i]
-        );
+        )?;
     }
     for n in &a.notes {
-        println!("note: {n}");
+        writeln!(out, "note: {n}")?;
     }
     Ok(())
 }

@@ -6,9 +6,12 @@
 //! `--fmi-version N` only version N, at `--out` (default: that version's default path). The
 //! work is in [`crate::fmu::package`]; this file parses the arguments and prints.
 
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
+use super::{note, CliResult};
 use crate::error::{Error, Result};
+use crate::fmu::cross_check;
 use crate::fmu::package::{self, FmiVersion};
 use crate::sim::fixture;
 
@@ -39,6 +42,11 @@ pub struct FmuArgs {
     /// beside this program or in ../lib/, else built with cargo in the source tree.
     #[arg(long)]
     pub library: Option<PathBuf>,
+    /// Also write the fmi-cross-check files of each FMU under DIR
+    /// (fmus/2.0/cs/linux64/hyperlpv/VERSION/MODEL/ and fmus/3.0/cs/x86_64-linux/...:
+    /// MODEL.fmu, MODEL_in.csv, MODEL_ref.csv, MODEL_ref.opt, README.md).
+    #[arg(long, value_name = "DIR")]
+    pub cross_check: Option<PathBuf>,
 }
 
 /// Synthesize and certify the controller (as `hyperlpv synth` does), keep a copy as
@@ -46,20 +54,23 @@ pub struct FmuArgs {
 fn synthesize(out: &Path, config: Option<&Path>) -> Result<Vec<u8>> {
     let setup = crate::design::load_setup(config)?;
     let outcome = crate::design::run_design(&setup, &mut super::progress_log(false))?;
-    eprint!("{}", crate::design::summary(&outcome));
+    note(format_args!(
+        "{}",
+        crate::design::summary(&outcome).trim_end()
+    ));
     let mut text = outcome.file.to_json();
     text.push('\n');
     let copy = out.with_file_name("controller.json");
     crate::files::write_atomically(&copy, &text)?;
-    eprintln!(
+    note(format_args!(
         "hyperlpv fmu: synthesized controller written to {}",
         copy.display()
-    );
+    ));
     Ok(text.into_bytes())
 }
 
 /// Run `hyperlpv fmu`.
-pub fn run(args: FmuArgs) -> Result<()> {
+pub fn run(args: FmuArgs, out: &mut dyn Write) -> CliResult {
     let only = args.fmi_version.map(|n| match n {
         2 => FmiVersion::V2,
         _ => FmiVersion::V3,
@@ -76,9 +87,11 @@ pub fn run(args: FmuArgs) -> Result<()> {
             vec![(FmiVersion::V2, fmi2), (FmiVersion::V3, fmi3)]
         }
     };
-    let out = jobs[0].1.clone();
+    let fmu_out = jobs[0].1.clone();
     let bytes = if args.fixture_controller {
-        eprintln!("hyperlpv fmu: packaging the TEST FIXTURE controller (not synthesized)");
+        note(format_args!(
+            "hyperlpv fmu: packaging the TEST FIXTURE controller (not synthesized)"
+        ));
         fixture::fixture_controller().to_json().into_bytes()
     } else if let Some(p) = &args.controller {
         std::fs::read(p).map_err(|e| Error::Io {
@@ -86,23 +99,43 @@ pub fn run(args: FmuArgs) -> Result<()> {
             reason: e.to_string(),
         })?
     } else {
-        synthesize(&out, args.config.as_deref())?
+        synthesize(&fmu_out, args.config.as_deref())?
     };
     // refuse early what fmi2Instantiate would refuse
     package::check_controller(&bytes)?;
     let library = package::locate_library(args.library.as_deref())?;
     if library.header.is_none() {
-        eprintln!(
+        note(format_args!(
             "hyperlpv fmu: note: no C header {} found beside {}: the FMUs are packaged without it",
             package::HEADER_FILE,
             library.path.display()
-        );
+        ));
     }
     let info = package::generation_info();
     for (version, primary) in &jobs {
         let written = package::package_all(primary, &bytes, &library, &info, *version)?;
-        for p in written {
-            println!("wrote {} (FMI {})", p.display(), version.attribute());
+        for p in &written {
+            writeln!(out, "wrote {} (FMI {})", p.display(), version.attribute())?;
+        }
+        if let Some(dir) = &args.cross_check {
+            let layout = match version {
+                FmiVersion::V2 => cross_check::Layout::FMI2,
+                FmiVersion::V3 => cross_check::Layout::FMI3,
+            };
+            let fmus: Vec<_> = package::outputs(primary)
+                .into_iter()
+                .filter(|(_, p)| written.contains(p))
+                .collect();
+            let dirs = cross_check::write_tree(
+                dir,
+                &layout,
+                &fmus,
+                &bytes,
+                &cross_check::Experiment::default(),
+            )?;
+            for d in dirs {
+                writeln!(out, "wrote cross-check files in {}", d.display())?;
+            }
         }
     }
     Ok(())

@@ -2,13 +2,15 @@
 //! ([`model`]), the models themselves and their registry ([`models`]), the generic variable
 //! vocabulary ([`variables`]), the GUID ([`guid`]), and, for the `hyperlpv` program only
 //! (feature `cli`), the typed modelDescription.xml ([`description`]), the documentation
-//! ([`documentation`]), the packaging into `.fmu` archives ([`package`]) and, in one module,
-//! all that depends on the platform: file names and the build of the boundary library
-//! ([`platform`]).
+//! ([`documentation`]), the packaging into `.fmu` archives ([`package`]), the fmi-cross-check
+//! packages ([`cross_check`]) and, in one module, all that depends on the platform: file names
+//! and the build of the boundary library ([`platform`]).
 //!
 //! Nothing here depends on the SDP solver: the FMU's cdylib compiles this module with the
 //! library's default features off.
 
+#[cfg(feature = "cli")]
+pub mod cross_check;
 #[cfg(feature = "cli")]
 pub mod description;
 #[cfg(feature = "cli")]
