@@ -163,7 +163,8 @@ def test_bounds_in_the_summary_apply_only_where_they_should(mc200, fmu_path):
     _, outs = mc200
     s = json.loads((outs["w2"] / "summary.json").read_text())
     cf = bounds.controller_file(fmu_path.read_bytes())
-    assert s["gamma_certified"] == cf["gamma_certified"]
+    assert s["gamma_certified"] == bounds.gamma_certified(cf)
+    assert s["gamma_certified"] is not None or "certificates" not in cf
     gc = s["bounds"]["gamma_certified"]
     assert "not compared" in gc["applies_to"] and "w -> z" in gc["operator"]
     if cf.get("gamma_robust") is None:
@@ -173,6 +174,10 @@ def test_bounds_in_the_summary_apply_only_where_they_should(mc200, fmu_path):
     pb = s["bounds"]["physical_loop_bound"]
     expected = bounds.physical_loop_bound(cf)
     assert pb["value"] == expected["value"]
+    if cf.get("certificates", {}).get("physical_loop", {}).get("loop_name") == \
+            "fmu_physical_loop_uncertain":
+        # the synthesized controller carries the 16-vertex certificate: every sample is compared
+        assert pb["value"] is not None and pb["delta_range"] == "box", pb
     if pb["value"] is None:
         assert pb["reason"] and "no experiment" in pb["applies_to"]
     else:

@@ -17,6 +17,8 @@ from fmpy.util import read_ref_opt_file  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 MODELS = ["HypersonicLPV", "HypersonicLPVController"]
+# (FMI version folder, platform folder) of the trees `hyperlpv fmu --cross-check` writes
+LAYOUTS = {"2.0": "linux64", "3.0": "x86_64-linux"}
 
 
 @pytest.fixture(scope="module")
@@ -34,14 +36,15 @@ def tree(tmp_path_factory):
     return d / "repo"
 
 
-def model_dirs(tree):
-    base = tree / "fmus" / "2.0" / "cs" / "linux64" / "hyperlpv"
+def model_dirs(tree, fmi="2.0"):
+    base = tree / "fmus" / fmi / "cs" / LAYOUTS[fmi] / "hyperlpv"
     (version,) = [p.name for p in base.iterdir()]
     return {m: base / version / m for m in MODELS}
 
 
-def test_the_tree_has_the_repository_layout_and_rules(tree):
-    for m, d in model_dirs(tree).items():
+@pytest.mark.parametrize("fmi", sorted(LAYOUTS))
+def test_the_tree_has_the_repository_layout_and_rules(tree, fmi):
+    for m, d in model_dirs(tree, fmi).items():
         names = sorted(p.name for p in d.iterdir())
         assert names == sorted([f"{m}.fmu", f"{m}_in.csv", f"{m}_ref.csv", f"{m}_ref.opt",
                                 "README.md"])
@@ -55,15 +58,18 @@ def test_the_tree_has_the_repository_layout_and_rules(tree):
 
 
 def test_fmpy_cross_check_validator_finds_no_problem(tree):
+    # (FMPy 0.3.32's validator walks the 1.0 and 2.0 folders only: the 3.0 tree is checked by
+    # the layout test and the re-simulation below)
     fmu_count, result_count, problems = validate_repo(str(tree))
     assert fmu_count == len(MODELS)
     assert result_count == 0
     assert problems == []
 
 
+@pytest.mark.parametrize("fmi", sorted(LAYOUTS))
 @pytest.mark.parametrize("model", MODELS)
-def test_fmpy_resimulation_reproduces_the_reference(tree, model):
-    d = model_dirs(tree)[model]
+def test_fmpy_resimulation_reproduces_the_reference(tree, model, fmi):
+    d = model_dirs(tree, fmi)[model]
     opt = read_ref_opt_file(str(d / f"{model}_ref.opt"))
     ref = read_csv(str(d / f"{model}_ref.csv"))
     inputs = read_csv(str(d / f"{model}_in.csv"))

@@ -452,7 +452,7 @@ def test_out_of_range_or_nonfinite_temperature_is_refused_and_the_run_goes_on(fm
 def test_reformatted_controller_is_accepted_a_changed_one_refused(fmu_path, tmp_path):
     """The GUID hashes the controller's parsed content (src/fmu/guid.rs): reformatting
     resources/controller.json (indentation, a trailing newline, key order) keeps the FMU
-    working; changing one value (the last digit of gamma_certified) makes fmi2Instantiate
+    working; changing one value (the last digit of gamma_opt) makes fmi2Instantiate
     refuse it with a GUID mismatch."""
     md = read_model_description(str(fmu_path))
 
@@ -480,7 +480,7 @@ def test_reformatted_controller_is_accepted_a_changed_one_refused(fmu_path, tmp_
 
     def change_value(t):
         v = json.loads(t)
-        v["gamma_certified"] = np.nextafter(v["gamma_certified"], np.inf)
+        v["gamma"] = np.nextafter(v["gamma"], np.inf)
         return json.dumps(v, indent=2)
 
     with pytest.raises(Exception):

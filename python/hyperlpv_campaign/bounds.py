@@ -7,9 +7,9 @@ experiment each applies to (docs/campaign.md §6).
   never compared.
 - The certified L2 bound of the physical loop, elevon_cmd -> alpha - alpha_desired, when the
   controller file carries one: `certificates.physical_loop` with `claim.kind ==
-  "bounded_real"` (the field names of that work are not final; the reader below accepts the
-  value under `claim.gamma`, `claim.bound` or `claim.value`, and the delta range under
-  `claim.delta_range` / `claim.deltas` / `delta_range`, "nominal" or "box"). That bound IS
+  "bounded_real"` and `claim.gamma` (docs/controller-file.md §5); its delta range follows from
+  `loop_name` (`fmu_physical_loop_uncertain`: the box [-1, 1]^3, `fmu_physical_loop_nominal`:
+  deltas 0, docs/simulation.md §7). That bound IS
   comparable with the measured `l2_gain` column (a finite-horizon gain of one input is a lower
   estimate of the induced L2 gain), on the experiment its delta range covers.
 - `gamma_robust` (D-K synthesis): holds for uncertainty of size <= 1/gamma_robust on the
@@ -37,6 +37,18 @@ def _first(d: dict, keys):
     return None
 
 
+# the delta range of each physical-loop certificate, by its loop name (docs/simulation.md §7)
+LOOP_DELTA_RANGE = {"fmu_physical_loop_uncertain": "box", "fmu_physical_loop_nominal": "nominal"}
+
+
+def gamma_certified(cf: dict):
+    """The synthesis certificate's gamma (controller file format 2:
+    `certificates.synthesis.claim.gamma`; older files: the top-level `gamma_certified`)."""
+    cert = (cf.get("certificates") or {}).get("synthesis") or {}
+    g = (cert.get("claim") or {}).get("gamma")
+    return g if g is not None else cf.get("gamma_certified")
+
+
 def physical_loop_bound(cf: dict) -> dict:
     """{value, delta_range, reason} of the physical-loop L2 bound (value None when absent)."""
     cert = _first(cf.get("certificates") or {}, ["physical_loop"])
@@ -52,7 +64,8 @@ def physical_loop_bound(cf: dict) -> dict:
     if not isinstance(value, (int, float)) or isinstance(value, bool) or not value > 0:
         return {"value": None, "delta_range": None,
                 "reason": "certificates.physical_loop.claim has no positive gamma/bound/value"}
-    rng = _first(claim, ["delta_range", "deltas"]) or _first(cert, ["delta_range", "deltas"])
+    rng = LOOP_DELTA_RANGE.get(cert.get("loop_name")) \
+        or _first(claim, ["delta_range", "deltas"]) or _first(cert, ["delta_range", "deltas"])
     if rng not in ("nominal", "box"):
         rng_note = (f"delta range {rng!r} not recognized: compared with the nominal run only")
         rng = "nominal"
@@ -66,7 +79,7 @@ def compare(cf: dict, rows: list, nominal, l2_index: int) -> dict:
     (for the physical-loop bound) the largest measured gain of that experiment against it."""
     out = {
         "gamma_certified": {
-            "value": cf.get("gamma_certified"),
+            "value": gamma_certified(cf),
             "operator": "weighted L2 gain of the synthesis model, w -> z "
                         "(docs/interconnection.md §1), over the temperature box",
             "applies_to": "no campaign experiment: the campaign measures elevon_cmd -> "

@@ -120,7 +120,7 @@ def run(args) -> dict:
         "nominal": {"parameters": dict(zip(PARAMETERS, nominal.parameters)),
                     "ok": nominal.ok, "message": nominal.message or None,
                     "metrics": dict(zip(METRICS, nominal.values))},
-        "gamma_certified": cf.get("gamma_certified"),
+        "gamma_certified": bounds.gamma_certified(cf),
         "gamma_robust": cf.get("gamma_robust"),
         "physical_loop_l2_bound": cmp["physical_loop_bound"]["value"],
         "bounds": cmp,

@@ -67,6 +67,22 @@ pub fn documentation(
             controller.parameter_names, controller.parameter_bounds, controller.gamma,
             controller.gamma_certified().unwrap_or(f64::NAN)
         ));
+        // the claim for THIS FMU's loop (docs/simulation.md §7), or why there is none
+        match crate::sim::physical::physical_claim(controller) {
+            Some(c) => h.push_str(&format!(
+                "<p>Certified for <b>this FMU's loop</b> ({}; scheduling = 0 (LPV), controller_enabled = true): \
+                 {} ({} vertices, re-checked when the FMU is instantiated). Scheduling modes 1 and 2, the \
+                 disabled controller and the altitude outputs are not certified. Everything else (frozen \
+                 H-infinity norms, mu, modes) is checked at frozen temperatures only.</p>\n",
+                escape(&c.description),
+                escape(&c.proves),
+                c.vertices
+            )),
+            None => h.push_str(
+                "<p>This FMU's loop carries no certificate of its own in the controller file: its \
+                 stability is checked at frozen temperatures only.</p>\n",
+            ),
+        }
     }
     h.push_str(&format!(
         "<p>GUID <code>{}</code>; controller <code>resources/{}</code>, SHA-256 <code>{}</code>; \

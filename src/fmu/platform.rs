@@ -251,12 +251,17 @@ pub fn build_cdylib(_root: &Path, lib: &Cdylib) -> Result<Library> {
     ))
 }
 
-/// A process-unique temporary name beside `path` (renamed into place: concurrent builds of
-/// several test processes never expose a half-written file).
+/// A temporary name beside `path`, unique to this process and thread (renamed into place:
+/// concurrent builds by several test processes, or by the parallel tests of one process, never
+/// expose a half-written file nor write into each other's).
 fn partial(path: &Path) -> PathBuf {
+    let thread: String = format!("{:?}", std::thread::current().id())
+        .chars()
+        .filter(char::is_ascii_digit)
+        .collect();
     let mut name = std::ffi::OsString::from(".");
     name.push(path.file_name().unwrap_or_default());
-    name.push(format!(".{}.partial", std::process::id()));
+    name.push(format!(".{}-{thread}.partial", std::process::id()));
     path.with_file_name(name)
 }
 

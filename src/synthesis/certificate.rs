@@ -20,8 +20,9 @@ pub struct CertifyOptions {
     pub margin: f64,
     /// Largest total relative enlargement of gamma in the a-posteriori check.
     pub max_enlargement: f64,
-    /// The strict slack of the re-solve, as a multiple of the largest rounding allowance of the
-    /// first point (docs/synthesis.md §7.1): the re-solve asks for `LMI <= -s I`, `P >= s I`.
+    /// The strict slack of the re-solve, as a multiple of the larger of the largest rounding
+    /// allowance and the largest miss of the first point (docs/synthesis.md §7.1): the re-solve
+    /// asks for `LMI <= -s I`, `P >= s I`.
     pub strict_slack_factor: f64,
     /// Settings of the certificate SDP solve.
     pub sdp: SdpSettings,
@@ -200,8 +201,8 @@ fn accept(
 /// Minimum gamma of the bounded-real LMI with one `P` for all `systems`, checked a posteriori
 /// in f64 against the rounding allowance of docs/synthesis.md §7.1. If the solver's point
 /// misses the allowance (P > 0, or a vertex even after enlarging gamma by `max_enlargement`),
-/// the SDP is re-solved once with the strict slack `s = strict_slack_factor * (largest
-/// allowance of the first point)`. An SDP failure is an [`Error::Solver`]; a point that still
+/// the SDP is re-solved once with the strict slack `s = strict_slack_factor * max(largest
+/// allowance, largest miss of the first point)`. An SDP failure is an [`Error::Solver`]; a point that still
 /// misses the allowance is an [`Error::Numerical`].
 pub fn certify(systems: &[StateSpace], opts: &CertifyOptions) -> Result<Certificate> {
     let (p, gamma_sdp, report) = solve_sdp(systems, opts.margin, &opts.sdp)?;
@@ -220,8 +221,12 @@ pub fn certify(systems: &[StateSpace], opts: &CertifyOptions) -> Result<Certific
         Err(why) => why,
     };
     let (pc, vc) = checks(systems, &p, gamma_sdp);
+    // s must clear both the rounding allowance and by how much the first point missed it (the
+    // solver's own feasibility error, about its tolerance times the data): a slack of a few
+    // allowances alone lies below what an interior-point solver resolves.
     let largest = vc.iter().map(|c| c.allowance).fold(pc.allowance, f64::max);
-    let s = opts.strict_slack_factor * largest;
+    let miss = vc.iter().map(|c| -c.slack()).fold(-pc.slack(), f64::max);
+    let s = opts.strict_slack_factor * largest.max(miss);
     if !(s.is_finite() && s > opts.margin) {
         return Err(Error::numerical(
             "certify",

@@ -370,6 +370,34 @@ mod tests {
         assert!(c.min_slack() > 0.0);
     }
 
+    /// The strict-slack re-solve of docs/synthesis.md §7.1, forced: a first solve with a
+    /// NEGATIVE margin (the LMIs may be +1e-6 indefinite) returns a point on the wrong side of
+    /// zero, which no enlargement of gamma is allowed to rescue (`max_enlargement` 0), so the
+    /// certificate must come from the re-solve with `LMI <= -s I`, and still be 2/3.
+    #[test]
+    fn a_point_that_misses_the_allowance_is_re_solved_with_a_strict_slack() {
+        single_thread();
+        let sys = first_order(-3.0, 1.0, 2.0);
+        let relaxed = CertifyOptions {
+            margin: -1e-6,
+            max_enlargement: 0.0,
+            ..CertifyOptions::default()
+        };
+        let c = certify(std::slice::from_ref(&sys), &relaxed).unwrap();
+        let s = c.strict_slack.expect("the re-solve ran");
+        assert!(s > 0.0, "{s:e}");
+        assert!(c.p_check.passes() && c.vertex_checks[0].passes(), "{c:?}");
+        // the slack costs gamma about s (the -gamma I blocks must reach -s)
+        assert!(
+            c.gamma >= 2.0 / 3.0 - 1e-9 && c.gamma < 2.0 / 3.0 * (1.0 + 1e-5) + 2.0 * s,
+            "{} (s = {s:e})",
+            c.gamma
+        );
+        // the default options accept the first point (no re-solve)
+        let d = certify(&[sys], &CertifyOptions::default()).unwrap();
+        assert!(d.strict_slack.is_none());
+    }
+
     #[test]
     fn vertex_loop_check_refuses_unstable_and_nan_abscissa() {
         let stable = first_order(-1.0, 1.0, 1.0);
