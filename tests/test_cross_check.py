@@ -58,10 +58,9 @@ def test_the_tree_has_the_repository_layout_and_rules(tree, fmi):
 
 
 def test_fmpy_cross_check_validator_finds_no_problem(tree):
-    # (FMPy 0.3.32's validator walks the 1.0 and 2.0 folders only: the 3.0 tree is checked by
-    # the layout test and the re-simulation below)
+    # both trees: 2.0/cs/linux64 and 3.0/cs/x86_64-linux
     fmu_count, result_count, problems = validate_repo(str(tree))
-    assert fmu_count == len(MODELS)
+    assert fmu_count == len(MODELS) * len(LAYOUTS)
     assert result_count == 0
     assert problems == []
 
