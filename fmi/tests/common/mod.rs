@@ -50,7 +50,14 @@ pub fn setup(tag: &str, extra: &str) -> Fmu {
     let dir = std::env::temp_dir().join(format!("hyperlpv-fmi-{tag}-{}", std::process::id()));
     let res = dir.join("resources");
     std::fs::create_dir_all(&res).unwrap();
-    let bytes = (fixture_controller().to_json() + extra).into_bytes();
+    // a non-empty `extra` makes another controller file: the GUID hashes the parsed content
+    // (src/fmu/guid.rs), so one controller entry changes too, not only the bytes
+    let mut file = fixture_controller();
+    if !extra.is_empty() {
+        let a = &mut file.vertices[0].controller.A[0][0];
+        *a = f64::from_bits(a.to_bits() + 1);
+    }
+    let bytes = (file.to_json() + extra).into_bytes();
     std::fs::write(res.join("controller.json"), &bytes).unwrap();
     Fmu {
         dir,
