@@ -99,7 +99,8 @@ fn shapes(systems: &[StateSpace]) -> Result<(usize, usize, usize)> {
 
 /// The certificate SDP: minimize gamma s.t. the bounded-real LMI `<= -slack I` at every vertex
 /// and `P >= slack I`.
-fn solve_sdp(
+pub(crate) fn solve_sdp(
+    problem: &str,
     systems: &[StateSpace],
     slack: f64,
     settings: &SdpSettings,
@@ -128,8 +129,8 @@ fn solve_sdp(
     let mut pl = Lmi::new(n);
     pl.add(0, 0, &pe)?;
     sdp.constrain("P > 0", pl, Sense::Psd, slack);
-    let sol = sdp.solve("certificate", settings)?;
-    let report = SolveReport::from("certificate", &sol);
+    let sol = sdp.solve(problem, settings)?;
+    let report = SolveReport::from(problem, &sol);
     Ok((sym(&sol.value(&pv)), sol.scalar(&g), report))
 }
 
@@ -205,7 +206,7 @@ fn accept(
 /// allowance, largest miss of the first point)`. An SDP failure is an [`Error::Solver`]; a point that still
 /// misses the allowance is an [`Error::Numerical`].
 pub fn certify(systems: &[StateSpace], opts: &CertifyOptions) -> Result<Certificate> {
-    let (p, gamma_sdp, report) = solve_sdp(systems, opts.margin, &opts.sdp)?;
+    let (p, gamma_sdp, report) = solve_sdp("certificate", systems, opts.margin, &opts.sdp)?;
     let first = match accept(systems, &p, gamma_sdp, opts.max_enlargement) {
         Ok((gamma, p_check, vertex_checks)) => {
             return Ok(Certificate {
@@ -236,7 +237,7 @@ pub fn certify(systems: &[StateSpace], opts: &CertifyOptions) -> Result<Certific
             ),
         ));
     }
-    let (p2, gamma2, report2) = solve_sdp(systems, s, &opts.sdp)?;
+    let (p2, gamma2, report2) = solve_sdp("certificate", systems, s, &opts.sdp)?;
     match accept(systems, &p2, gamma2, opts.max_enlargement) {
         Ok((gamma, p_check, vertex_checks)) => Ok(Certificate {
             gamma,

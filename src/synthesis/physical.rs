@@ -15,15 +15,12 @@
 
 use std::time::Instant;
 
-use nalgebra::DMatrix;
-
 use super::report::SolveReport;
 use crate::certificate::{Claim, StoredCertificate};
 use crate::controller::ControllerFile;
 use crate::error::{Error, Result};
-use crate::lti::linalg::sym;
 use crate::lti::StateSpace;
-use crate::sdp::{AffineMat, Lmi, Sdp, SdpSettings, Sense};
+use crate::sdp::SdpSettings;
 use crate::sim::physical::{physical_loop_vertices, PhysicalBox, PhysicalLoop};
 
 /// Options of the physical-loop certificate search.
@@ -102,34 +99,13 @@ pub fn find_l2_gain(
             ));
         }
     }
-    let mut sdp = Sdp::new();
-    let pv = sdp.symmetric(n);
-    let g = sdp.scalar();
-    sdp.minimize_scalar(&g, 1.0);
-    let pe = pv.expr();
-    for (i, s) in systems.iter().enumerate() {
-        let mut f = Lmi::new(n + m + q);
-        f.add(0, 0, &pe.rmul(&s.a).he())?;
-        f.add(n, 0, &pe.rmul(&s.b).transpose())?;
-        f.add(n, n, &AffineMat::scaled_identity(&g, m, -1.0))?;
-        f.add(n + m, 0, &AffineMat::constant(&s.c))?;
-        f.add(n + m, n, &AffineMat::constant(&s.d))?;
-        f.add(n + m, n + m, &AffineMat::scaled_identity(&g, q, -1.0))?;
-        sdp.constrain(
-            &format!("physical-loop bounded-real vertex {i}"),
-            f,
-            Sense::Nsd,
-            opts.margin,
-        );
-    }
-    let mut pl = Lmi::new(n);
-    pl.add(0, 0, &pe)?;
-    sdp.constrain("P > 0", pl, Sense::Psd, opts.margin);
-    let problem = format!("{loop_name} L2 gain");
-    let sol = sdp.solve(&problem, &opts.sdp)?;
-    let report = SolveReport::from(&problem, &sol);
-    let p: DMatrix<f64> = sym(&sol.value(&pv));
-    let gamma_sdp = sol.scalar(&g);
+    // the bounded-real SDP of the synthesis certificate, on the physical-loop vertices
+    let (p, gamma_sdp, report) = super::certificate::solve_sdp(
+        &format!("{loop_name} L2 gain"),
+        systems,
+        opts.margin,
+        &opts.sdp,
+    )?;
     let mut gamma = gamma_sdp;
     let mut step = 1e-9;
     loop {
