@@ -131,11 +131,13 @@ pub fn dk_iterate(
     let mut stop_reason = format!("reached max_iterations = {}", opts.max_iterations);
     // the scaled bound the previous D-step certified (the K-step's starting point)
     let mut previous_d: Option<f64> = None;
-    let mut quiet = |_: &str| {};
     for k in 0..opts.max_iterations {
         let tk = Instant::now();
         let ps = scaled_plant(p, &scalings)?;
-        let syn = synthesize(&ps, &opts.synthesis, &mut quiet)?;
+        // every K-step solve is logged with its iteration (where the time goes, issue 12)
+        let syn = synthesize(&ps, &opts.synthesis, &mut |s: &str| {
+            log(&format!("  K-step {k}: {s}"))
+        })?;
         let cls = vertex_loops(p, &syn)?;
         let k_step_s = tk.elapsed().as_secs_f64();
         let floor = performance_lower_bound(&cls, structure)?;
