@@ -181,6 +181,12 @@ pub struct Certificates {
     /// Absent when no certificate was found (synth says why) and in the test fixture.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub physical_loop: Option<StoredCertificate>,
+    /// The certificate of a rate-bounded gridded controller (issue 13, docs/controller-file.md
+    /// §5.2): `P(T)` on a basis, checked at every grid point and rate extreme. Present instead
+    /// of `synthesis` (its claim is gamma_certified then); needs `grid` and
+    /// `design.temperature_rate_bound_degF_s` equal to its rate bound.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rate_bounded: Option<crate::rate_certificate::RateBoundedCertificate>,
 }
 
 impl Certificates {
@@ -415,6 +421,9 @@ impl ControllerFile {
     /// The certified closed-loop LPV gamma: the claim of the synthesis certificate (`None`
     /// for the test fixture, which carries no certificate). The one source of this number.
     pub fn gamma_certified(&self) -> Option<f64> {
+        if let Some(r) = &self.certificates.rate_bounded {
+            return Some(r.gamma);
+        }
         self.certificates
             .synthesis
             .as_ref()
@@ -431,6 +440,9 @@ impl ControllerFile {
     /// (docs/controller-file.md §5); the error names the certificate, the check and the vertex.
     pub fn recheck_certificates(&self) -> Result<()> {
         let fixture = crate::sim::fixture::is_fixture(self);
+        if let Some(r) = &self.certificates.rate_bounded {
+            return self.recheck_rate_bounded(r);
+        }
         if self.certificates.synthesis.is_none() && !fixture {
             return Err(Error::invalid(
                 "certificates.synthesis",
@@ -454,6 +466,56 @@ impl ControllerFile {
             r.recheck(&self.synthesis_closed_loops()?)?;
         }
         Ok(())
+    }
+
+    /// The checks of a rate-bounded file (docs/controller-file.md §5.2): a one-parameter grid,
+    /// the rate bound stated in `design`, no common-P claim beside it (its loops would not be
+    /// the ones it proves anything for) and the f64 re-check at every grid point and rate
+    /// extreme on the synthesis loops rebuilt from the file.
+    fn recheck_rate_bounded(
+        &self,
+        r: &crate::rate_certificate::RateBoundedCertificate,
+    ) -> Result<()> {
+        let field = "certificates.rate_bounded";
+        let grid = match self.grid.as_deref() {
+            Some([axis]) => axis,
+            _ => {
+                return Err(Error::invalid(
+                    field,
+                    "needs a gridded file with one parameter (`grid`)",
+                ))
+            }
+        };
+        if self.design.temperature_rate_bound_degF_s != Some(r.rate_bound) {
+            return Err(Error::invalid(
+                "design.temperature_rate_bound_degF_s",
+                format!(
+                    "must equal the certificate's rate bound {}, got {:?}",
+                    r.rate_bound, self.design.temperature_rate_bound_degF_s
+                ),
+            ));
+        }
+        for (key, present) in [
+            (
+                "certificates.synthesis",
+                self.certificates.synthesis.is_some(),
+            ),
+            (
+                "certificates.physical_loop",
+                self.certificates.physical_loop.is_some(),
+            ),
+            ("robust", self.robust.is_some()),
+        ] {
+            if present {
+                return Err(Error::invalid(
+                    key,
+                    "must be absent beside certificates.rate_bounded (a common-P claim does not \
+                     describe a rate-bounded controller)",
+                ));
+            }
+        }
+        r.recheck(grid, &self.synthesis_closed_loops()?)
+            .map_err(|e| prefix_field(field, e))
     }
 
     /// The systems the certificate stored under `key` is checked on, rebuilt from the file.

@@ -50,6 +50,7 @@ pub mod fmu;
 pub mod interconnect;
 #[cfg(feature = "sdp")]
 pub mod plant_file;
+pub mod rate_certificate;
 #[cfg(all(feature = "sdp", feature = "report"))]
 pub mod report;
 pub mod sdp;

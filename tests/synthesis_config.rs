@@ -122,6 +122,20 @@ fn example_design_file_spells_out_the_defaults() {
             }
             continue;
         }
+        // `[rate_bounded]` switches the rate-bounded grid design on (issue 13): its keys are
+        // spelled out in examples/design_rate.toml
+        if key == "rate_bounded" {
+            let rate = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/design_rate.toml");
+            let rt: toml::Table = toml::from_str(&std::fs::read_to_string(rate).unwrap()).unwrap();
+            let table = rt["rate_bounded"].as_table().unwrap();
+            for sub in fields("[rate_bounded]\nnot_a_key = 1\n") {
+                assert!(
+                    table.contains_key(&sub),
+                    "examples/design_rate.toml lacks rate_bounded.{sub}"
+                );
+            }
+            continue;
+        }
         let v = example
             .get(key)
             .unwrap_or_else(|| panic!("examples/design.toml lacks the key {key}"));

@@ -102,6 +102,19 @@ pub fn run(args: SynthArgs, out: &mut dyn Write) -> CliResult {
         return Ok(());
     }
     let setup = crate::design::load_setup(args.config.as_deref())?;
+    if setup.rate.is_some() {
+        let run =
+            crate::design::rate::run_rate_design(&setup, &mut super::progress_log(args.quiet))?;
+        let mut text = run.file.to_json();
+        text.push('\n');
+        let path = args
+            .out
+            .unwrap_or_else(|| PathBuf::from(super::DEFAULT_CONTROLLER));
+        crate::files::write_atomically(&path, &text)?;
+        write!(out, "{}", crate::design::rate::summary(&run))?;
+        writeln!(out, "  controller file: {}", path.display())?;
+        return Ok(());
+    }
     let outcome = crate::design::run_design(&setup, &mut super::progress_log(args.quiet))?;
     let mut text = outcome.file.to_json();
     text.push('\n');

@@ -65,6 +65,105 @@ struct RobustCfg {
     tolerance: Option<f64>,
 }
 
+/// The `[rate_bounded]` table: the rate-bounded grid design (issue 13, docs/synthesis.md
+/// §13.7).
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(non_snake_case)]
+struct RateCfg {
+    temperature_rate_bound_degF_s: Option<f64>,
+    variant: Option<String>,
+    grid_points: Option<usize>,
+    basis: Option<Vec<String>>,
+}
+
+/// The validated `[rate_bounded]` table.
+#[derive(Debug, Clone, PartialEq)]
+#[allow(non_snake_case)]
+pub struct RateDesign {
+    /// `|dT/dt| <= temperature_rate_bound_degF_s` (degF/s), the rate box of the design.
+    pub temperature_rate_bound_degF_s: f64,
+    /// Synthesis grid: this many equally spaced temperatures over the box (>= 2).
+    pub grid_points: usize,
+    /// The basis of X(t) as powers of the normalized temperature `t = (T - T_mid) / T_half`
+    /// (`"1"` = 0, `"T"` = 1, `"T^2"` = 2); spans the same functions as the powers of T.
+    pub basis_powers: Vec<u32>,
+}
+
+/// Default synthesis grid of the rate-bounded design (issue 13: 11 points).
+pub const RATE_GRID_POINTS: usize = 11;
+
+fn rate_design(r: &RateCfg) -> Result<RateDesign> {
+    let b = r.temperature_rate_bound_degF_s.ok_or_else(|| {
+        Error::invalid(
+            "rate_bounded.temperature_rate_bound_degF_s",
+            "missing: the rate-bounded design needs the rate bound (degF/s)",
+        )
+    })?;
+    let b = positive("rate_bounded.temperature_rate_bound_degF_s", Some(b), 0.0)?;
+    match r.variant.as_deref().unwrap_or("rate_free") {
+        "rate_free" => {}
+        "full" => {
+            return Err(Error::invalid(
+                "rate_bounded.variant",
+                "\"full\" makes the controller depend on dT/dt, which the FMU does not measure; \
+                 the design TOML offers \"rate_free\" (use `synth --plant` with a plant file \
+                 for the full variant)",
+            ))
+        }
+        other => {
+            return Err(Error::invalid(
+                "rate_bounded.variant",
+                format!("expected \"rate_free\", got {other:?}"),
+            ))
+        }
+    }
+    let grid_points = r.grid_points.unwrap_or(RATE_GRID_POINTS);
+    if !(2..=201).contains(&grid_points) {
+        return Err(Error::invalid(
+            "rate_bounded.grid_points",
+            format!("need 2 to 201, got {grid_points}"),
+        ));
+    }
+    let names = r
+        .basis
+        .clone()
+        .unwrap_or_else(|| vec!["1".to_string(), "T".to_string()]);
+    let mut basis_powers = Vec::new();
+    for n in &names {
+        let t: String = n.chars().filter(|c| !c.is_whitespace()).collect();
+        let p = match t.as_str() {
+            "1" => 0,
+            "T" | "temperature" => 1,
+            "T^2" | "temperature^2" => 2,
+            _ => {
+                return Err(Error::invalid(
+                    "rate_bounded.basis",
+                    format!("unknown term {n:?}: expected \"1\", \"T\" or \"T^2\""),
+                ))
+            }
+        };
+        if basis_powers.contains(&p) {
+            return Err(Error::invalid(
+                "rate_bounded.basis",
+                format!("term {n:?} given twice"),
+            ));
+        }
+        basis_powers.push(p);
+    }
+    if !basis_powers.contains(&0) {
+        return Err(Error::invalid(
+            "rate_bounded.basis",
+            "must contain \"1\" (the rate-free variant holds Y constant)",
+        ));
+    }
+    Ok(RateDesign {
+        temperature_rate_bound_degF_s: b,
+        grid_points,
+        basis_powers,
+    })
+}
+
 #[derive(Debug, Clone, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct DesiredCfg {
@@ -91,6 +190,7 @@ pub struct DesignConfig {
     #[serde(default)]
     desired: DesiredCfg,
     robust: Option<RobustCfg>,
+    rate_bounded: Option<RateCfg>,
 }
 
 /// A validated design: the plant description and the synthesis options.
@@ -107,6 +207,8 @@ pub struct DesignSetup {
     /// Scaled D-K iteration (the `[robust]` table with `method = "dk"`); `None`: the
     /// unscaled synthesis.
     pub robust: Option<crate::synthesis::dk::DkOptions>,
+    /// The rate-bounded grid design (the `[rate_bounded]` table); `None`: the quadratic design.
+    pub rate: Option<RateDesign>,
 }
 
 fn nonneg(key: &str, v: Option<f64>, default: f64) -> Result<f64> {
@@ -296,6 +398,13 @@ impl DesignConfig {
             None => None,
             Some(r) => Some(robust_options(r, &options)?),
         };
+        let rate = self.rate_bounded.as_ref().map(rate_design).transpose()?;
+        if rate.is_some() && robust.is_some() {
+            return Err(Error::invalid(
+                "rate_bounded",
+                "cannot be combined with [robust] (D-K runs on the quadratic design)",
+            ));
+        }
         Ok(DesignSetup {
             plant: InterconnectionDesign {
                 model,
@@ -306,6 +415,7 @@ impl DesignConfig {
             temperature_range: tr,
             grid_points,
             robust,
+            rate,
         })
     }
 }

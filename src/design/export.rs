@@ -11,7 +11,8 @@ use crate::synthesis::CertifiedDesign;
 
 use super::config::DesignSetup;
 
-fn gp_rows(p: &FrozenPlant) -> PlantRows {
+/// The generalized plant of one vertex or grid point as rows.
+pub fn gp_rows(p: &FrozenPlant) -> PlantRows {
     PlantRows {
         A: to_rows(&p.a),
         B1: to_rows(&p.b1),
@@ -44,9 +45,6 @@ pub fn controller_file(
     design: &CertifiedDesign,
 ) -> Result<ControllerFile> {
     let syn = &design.synthesis;
-    let m = &setup.plant.model;
-    let wp = m.weights.w_p.tf("w_p")?;
-    let wk = m.weights.w_k.tf("w_k")?;
     let vertices = (0..p.vertices.len())
         .map(|i| {
             let k = &syn.controller.vertices[i];
@@ -74,25 +72,11 @@ pub fn controller_file(
         z_names: names(&Z_NAMES),
         y_names: names(&Y_NAMES),
         u_names: names(&U_NAMES),
-        design: Design {
-            w_p: (wp.num.clone(), wp.den.clone()),
-            w_k: (wk.num.clone(), wk.den.clone()),
-            damping_uncertainty: m.uncertainty.damping,
-            frequency_uncertainty: m.uncertainty.frequency,
-            w_c: m.uncertainty.mode_shape,
-            w_n: m.weights.w_n,
-            w_n_desired: Some(m.weights.w_n_desired),
-            desired_frequency_hz: m.desired.frequency_hz,
-            desired_damping: m.desired.damping,
-            rigid_synthesis_model: setup.plant.rigid.name().to_string(),
-            disk_radius_rad_s: setup.options.disk_radius,
-            backoff: setup.options.backoff,
-            gamma_opt_with_disk: syn.gamma_opt_with_disk,
-            temperature_rate_bound_degF_s: None,
-        },
+        design: design_block(setup, syn.gamma_opt_with_disk)?,
         certificates: Certificates {
             synthesis: None,
             physical_loop: None,
+            rate_bounded: None,
         },
         robust: None,
     };
@@ -107,4 +91,29 @@ pub fn controller_file(
     file.certificates.synthesis = Some(design.certificate.stored(&name, &loops)?);
     file.validate()?;
     Ok(file)
+}
+
+/// The design block of a controller file of `setup` (docs/controller-file.md §4): weights,
+/// uncertainty levels, desired mode, rigid model, disk, back-off; no rate bound (the
+/// rate-bounded design sets it).
+pub fn design_block(setup: &DesignSetup, gamma_opt_with_disk: bool) -> Result<Design> {
+    let m = &setup.plant.model;
+    let wp = m.weights.w_p.tf("w_p")?;
+    let wk = m.weights.w_k.tf("w_k")?;
+    Ok(Design {
+        w_p: (wp.num.clone(), wp.den.clone()),
+        w_k: (wk.num.clone(), wk.den.clone()),
+        damping_uncertainty: m.uncertainty.damping,
+        frequency_uncertainty: m.uncertainty.frequency,
+        w_c: m.uncertainty.mode_shape,
+        w_n: m.weights.w_n,
+        w_n_desired: Some(m.weights.w_n_desired),
+        desired_frequency_hz: m.desired.frequency_hz,
+        desired_damping: m.desired.damping,
+        rigid_synthesis_model: setup.plant.rigid.name().to_string(),
+        disk_radius_rad_s: setup.options.disk_radius,
+        backoff: setup.options.backoff,
+        gamma_opt_with_disk,
+        temperature_rate_bound_degF_s: None,
+    })
 }

@@ -12,6 +12,8 @@
 pub mod config;
 pub mod export;
 pub mod pipeline;
+pub mod rate;
+pub mod rate_certify;
 pub mod summary;
 
 pub use config::{load_setup, DesignConfig, DesignSetup};

@@ -99,6 +99,7 @@ pub fn fixture_controller() -> ControllerFile {
         certificates: Certificates {
             synthesis: None,
             physical_loop: None,
+            rate_bounded: None,
         },
         robust: None,
     }

@@ -1,0 +1,413 @@
+//! The certificate of a rate-bounded gridded controller (docs/controller-file.md §5.2,
+//! docs/synthesis.md §13.7): a parameter-dependent closed-loop Lyapunov matrix
+//! `P(T) = sum_k t^(p_k) P_k`, `t = (T - center) / half_width`, checked at every grid point of
+//! the file and at both extremes of the rate box `|dT/dt| <= rate_bound`:
+//!
+//! ```text
+//! P(T_j) > 0,   [dP/dt + A'P + PA, PB, C'; B'P, -gamma I, D'; C, D, -gamma I] < 0,
+//! dP/dt = (dT/dt / half_width) sum_k p_k t^(p_k - 1) P_k,
+//! ```
+//!
+//! with `(A, B, C, D)` the synthesis loop w -> z of the file at `T_j`. The matrix is affine in
+//! the rate, so the two extremes cover the rate box at `T_j`. This is NOT the common-P
+//! bounded-real claim ([`crate::certificate::Claim::BoundedReal`]): it proves the L2 gain
+//! `<= gamma` at the grid points for every rate in the box (Wu et al. 1996, Apkarian-Adams 1998),
+//! not for arbitrarily fast variation. For the rate-free design `P_k` come from `X(t)` on the
+//! basis, `Y` constant and the scale s (docs/synthesis.md §13.3, [`p_coefficients`]); `P(t)` is
+//! then affine in `X(t)`, so storing `P_k` loses nothing.
+//!
+//! Outside the `sdp` feature on purpose: the FMU re-checks it when it loads the file. Every check
+//! clears the rounding allowance of docs/synthesis.md §7.1 ([`crate::lti::rounding`]), the stored
+//! margins must agree with the recomputed ones, and a refusal names the check, the grid point
+//! and the rate.
+
+use nalgebra::DMatrix;
+use serde::{Deserialize, Serialize};
+
+use crate::controller::{from_rows, to_rows, Rows};
+use crate::error::{Error, Result};
+use crate::lti::bounded_real::{bounded_real_matrix, bounded_real_terms};
+use crate::lti::rounding::{frobenius, Definiteness, DefinitenessCheck, ROUNDING_FACTOR};
+use crate::lti::StateSpace;
+
+/// The margin of one check: `P(T_j) > 0` (`rate` absent) or the rate-bounded bounded-real
+/// matrix `< 0` at `rate`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PointMargin {
+    /// The grid point index (the file's `vertices` order).
+    pub point: usize,
+    /// dT/dt of the check (parameter units per second); `None` for `P > 0`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rate: Option<f64>,
+    /// Smallest eigenvalue of P (P check) or largest of the LMI matrix, computed in f64.
+    pub extreme_eig: f64,
+    /// The rounding allowance it must clear.
+    pub allowance: f64,
+}
+
+impl PointMargin {
+    fn check(&self) -> DefinitenessCheck {
+        let sense = match self.rate {
+            None => Definiteness::Positive,
+            Some(_) => Definiteness::Negative,
+        };
+        DefinitenessCheck::from_extreme(sense, self.extreme_eig, self.allowance)
+    }
+
+    /// By how much the check clears its allowance (> 0 passes).
+    pub fn slack(&self) -> f64 {
+        self.check().slack()
+    }
+}
+
+/// The rate-bounded certificate as the controller file stores it (`certificates.rate_bounded`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RateBoundedCertificate {
+    /// Which closed loop, in words.
+    pub loop_name: String,
+    /// The certified L2-gain bound (gamma_certified of the file).
+    pub gamma: f64,
+    /// `|dT/dt| <= rate_bound` (parameter units per second; degF/s for the hypersonic design);
+    /// must equal `design.temperature_rate_bound_degF_s`.
+    pub rate_bound: f64,
+    /// `t = (T - center) / half_width`: the basis is evaluated on the normalized parameter.
+    pub center: f64,
+    /// See `center`; > 0.
+    pub half_width: f64,
+    /// The basis `t^(p_k)`, one power per term (0: the constant).
+    pub basis_powers: Vec<u32>,
+    /// `P_k`, one per basis term (closed-loop coordinates: plant states, then controller states).
+    pub p_coefficients: Vec<Rows>,
+    /// Which design variant the P_k came from (`"rate_free"`: X on the basis, Y constant).
+    pub variant: String,
+    /// One `P > 0` margin per grid point, then the LMI margins (point-major, rate -bound then
+    /// +bound).
+    pub margins: Vec<PointMargin>,
+    /// The constant of the allowances ([`ROUNDING_FACTOR`]).
+    pub rounding_factor: f64,
+}
+
+/// The closed-loop `P_k` of a rate-free design (docs/synthesis.md §13.3 with `Y` constant,
+/// `M = s I`, `N = (I - X Y)/s`): the constant term
+/// `[X_0, (I - X_0 Y)/s; (.)', (-Y + Y X_0 Y)/s^2]`, every other term
+/// `[X_k, -X_k Y/s; (.)', Y X_k Y/s^2]` (P is affine in X when Y is constant). `constant` is the
+/// index of the constant term. Tested against `LyapunovFunctions::closed_loop`.
+pub fn p_coefficients(
+    x: &[DMatrix<f64>],
+    y: &DMatrix<f64>,
+    s: f64,
+    constant: usize,
+) -> Vec<DMatrix<f64>> {
+    let n = y.nrows();
+    let eye = DMatrix::<f64>::identity(n, n);
+    x.iter()
+        .enumerate()
+        .map(|(k, xk)| {
+            let (off, br) = if k == constant {
+                ((&eye - xk * y) / s, (-y + y * xk * y) / (s * s))
+            } else {
+                (-(xk * y) / s, (y * xk * y) / (s * s))
+            };
+            let mut p = DMatrix::zeros(2 * n, 2 * n);
+            p.view_mut((0, 0), (n, n)).copy_from(xk);
+            p.view_mut((0, n), (n, n)).copy_from(&off);
+            p.view_mut((n, 0), (n, n)).copy_from(&off.transpose());
+            p.view_mut((n, n), (n, n)).copy_from(&br);
+            (&p + p.transpose()) * 0.5
+        })
+        .collect()
+}
+
+/// `P` and `dP/dt` at the parameter value `theta` and rate `rate`, with the Frobenius terms of
+/// each sum (for the allowances).
+struct Evaluated {
+    p: DMatrix<f64>,
+    p_terms: f64,
+    pd: DMatrix<f64>,
+    pd_terms: f64,
+}
+
+impl RateBoundedCertificate {
+    fn field(&self, what: &str) -> String {
+        format!("certificate of {}: {what}", self.loop_name)
+    }
+
+    fn refuse(&self, what: &str, reason: String) -> Error {
+        Error::invalid(self.field(what), reason)
+    }
+
+    /// The `P_k` as matrices (square, equal sizes, finite, exactly symmetric).
+    fn coefficients(&self) -> Result<Vec<DMatrix<f64>>> {
+        if self.p_coefficients.len() != self.basis_powers.len() || self.basis_powers.is_empty() {
+            return Err(Error::dimension(
+                self.field("p_coefficients"),
+                format!("{} (one per basis power)", self.basis_powers.len()),
+                self.p_coefficients.len(),
+            ));
+        }
+        let n = self.p_coefficients[0].len();
+        self.p_coefficients
+            .iter()
+            .enumerate()
+            .map(|(k, r)| {
+                let f = self.field(&format!("p_coefficients[{k}]"));
+                let p = from_rows(&f, r, n, n)?;
+                if n == 0 || p != p.transpose() {
+                    return Err(Error::invalid(f, "must be a non-empty symmetric matrix"));
+                }
+                Ok(p)
+            })
+            .collect()
+    }
+
+    fn validate_header(&self) -> Result<()> {
+        if self.rounding_factor != ROUNDING_FACTOR {
+            return Err(self.refuse(
+                "rounding_factor",
+                format!(
+                    "stored {} but this reader checks with {ROUNDING_FACTOR}",
+                    self.rounding_factor
+                ),
+            ));
+        }
+        for (what, v) in [
+            ("gamma", self.gamma),
+            ("rate_bound", self.rate_bound),
+            ("half_width", self.half_width),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(self.refuse(what, format!("must be finite and > 0, got {v}")));
+            }
+        }
+        if !self.center.is_finite() {
+            return Err(self.refuse("center", format!("must be finite, got {}", self.center)));
+        }
+        if let Some(p) = self.basis_powers.iter().find(|p| **p > 4) {
+            return Err(self.refuse(
+                "basis_powers",
+                format!("powers 0 to 4 are supported, got {p}"),
+            ));
+        }
+        if !self.basis_powers.contains(&0) {
+            return Err(self.refuse(
+                "basis_powers",
+                "must contain 0 (the constant term)".to_string(),
+            ));
+        }
+        Ok(())
+    }
+
+    fn evaluate(&self, pk: &[DMatrix<f64>], theta: f64, rate: f64) -> Evaluated {
+        let t = (theta - self.center) / self.half_width;
+        let tdot = rate / self.half_width;
+        let n = pk[0].nrows();
+        let mut e = Evaluated {
+            p: DMatrix::zeros(n, n),
+            p_terms: 0.0,
+            pd: DMatrix::zeros(n, n),
+            pd_terms: 0.0,
+        };
+        for (&pw, m) in self.basis_powers.iter().zip(pk) {
+            let f = t.powi(pw as i32);
+            let df = if pw == 0 {
+                0.0
+            } else {
+                pw as f64 * t.powi(pw as i32 - 1) * tdot
+            };
+            e.p += m * f;
+            e.pd += m * df;
+            e.p_terms += f.abs() * frobenius(m);
+            e.pd_terms += df.abs() * frobenius(m);
+        }
+        e
+    }
+
+    /// Every check on the loops `systems` (one per grid point at `points`), in the stored order.
+    fn compute(
+        &self,
+        pk: &[DMatrix<f64>],
+        points: &[f64],
+        systems: &[StateSpace],
+    ) -> Vec<PointMargin> {
+        let mut p_checks = Vec::new();
+        let mut lmi = Vec::new();
+        for (j, (&theta, s)) in points.iter().zip(systems).enumerate() {
+            let e = self.evaluate(pk, theta, 0.0);
+            let c = DefinitenessCheck::of(&e.p, Definiteness::Positive, e.p_terms);
+            p_checks.push(PointMargin {
+                point: j,
+                rate: None,
+                extreme_eig: c.extreme_eig,
+                allowance: c.allowance,
+            });
+            for rate in [-self.rate_bound, self.rate_bound] {
+                let e = self.evaluate(pk, theta, rate);
+                let mut m = bounded_real_matrix(s, &e.p, self.gamma);
+                let n = e.p.nrows();
+                let top = m.view((0, 0), (n, n)) + &e.pd;
+                m.view_mut((0, 0), (n, n)).copy_from(&top);
+                let terms = bounded_real_terms(s, &e.p, self.gamma) + e.pd_terms;
+                let c = DefinitenessCheck::of(&m, Definiteness::Negative, terms);
+                lmi.push(PointMargin {
+                    point: j,
+                    rate: Some(rate),
+                    extreme_eig: c.extreme_eig,
+                    allowance: c.allowance,
+                });
+            }
+        }
+        p_checks.extend(lmi);
+        p_checks
+    }
+
+    fn validate_systems(&self, n: usize, points: &[f64], systems: &[StateSpace]) -> Result<()> {
+        if systems.is_empty() || systems.len() != points.len() {
+            return Err(Error::dimension(
+                self.field("systems"),
+                format!("{} (one loop per grid point)", points.len()),
+                systems.len(),
+            ));
+        }
+        for (j, s) in systems.iter().enumerate() {
+            s.validate()?;
+            if s.nx() != n {
+                return Err(Error::dimension(
+                    self.field(&format!("grid point {j} states")),
+                    format!("{n} states (the size of P_k)"),
+                    s.nx(),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    fn require_passes(&self, margins: &[PointMargin], points: &[f64]) -> Result<()> {
+        match margins.iter().find(|m| !m.check().passes()) {
+            None => Ok(()),
+            Some(m) => {
+                let what = match m.rate {
+                    None => "P > 0".to_string(),
+                    Some(r) => format!(
+                        "rate-bounded bounded-real matrix < 0 at gamma = {}, dT/dt = {r}",
+                        self.gamma
+                    ),
+                };
+                Err(self.refuse(
+                    &format!("grid point {} (T = {})", m.point, points[m.point]),
+                    format!(
+                        "check {what} fails: extreme eigenvalue {:e} does not clear the rounding \
+                         allowance {:e}",
+                        m.extreme_eig, m.allowance
+                    ),
+                ))
+            }
+        }
+    }
+
+    /// Check the coefficients on `systems` (the loop at each grid point `points`) and store the
+    /// margins; `Err` names the failed check, point and rate.
+    #[allow(clippy::too_many_arguments)]
+    pub fn issue(
+        loop_name: &str,
+        gamma: f64,
+        rate_bound: f64,
+        [center, half_width]: [f64; 2],
+        basis_powers: Vec<u32>,
+        p_coefficients: &[DMatrix<f64>],
+        variant: &str,
+        points: &[f64],
+        systems: &[StateSpace],
+    ) -> Result<Self> {
+        let mut c = RateBoundedCertificate {
+            loop_name: loop_name.to_string(),
+            gamma,
+            rate_bound,
+            center,
+            half_width,
+            basis_powers,
+            p_coefficients: p_coefficients.iter().map(to_rows).collect(),
+            variant: variant.to_string(),
+            margins: Vec::new(),
+            rounding_factor: ROUNDING_FACTOR,
+        };
+        c.validate_header()?;
+        let pk = c.coefficients()?;
+        c.validate_systems(pk[0].nrows(), points, systems)?;
+        c.margins = c.compute(&pk, points, systems);
+        c.require_passes(&c.margins, points)?;
+        Ok(c)
+    }
+
+    /// Recompute every check from the stored `P_k` on `systems` (rebuilt by the reader from the
+    /// file) at the grid `points`; refuse if any fails or a stored margin disagrees with the
+    /// recomputed one by more than its allowance.
+    pub fn recheck(&self, points: &[f64], systems: &[StateSpace]) -> Result<()> {
+        self.validate_header()?;
+        if self.variant != "rate_free" {
+            return Err(self.refuse(
+                "variant",
+                format!(
+                    "expected \"rate_free\" (a controller file holds only theta-scheduled \
+                     controllers), got {:?}",
+                    self.variant
+                ),
+            ));
+        }
+        let pk = self.coefficients()?;
+        self.validate_systems(pk[0].nrows(), points, systems)?;
+        let fresh = self.compute(&pk, points, systems);
+        if fresh.len() != self.margins.len() {
+            return Err(Error::dimension(
+                self.field("margins"),
+                fresh.len(),
+                self.margins.len(),
+            ));
+        }
+        self.require_passes(&fresh, points)?;
+        for (i, (s, f)) in self.margins.iter().zip(&fresh).enumerate() {
+            if s.point != f.point || s.rate != f.rate {
+                return Err(self.refuse(
+                    &format!("margins[{i}]"),
+                    format!(
+                        "expected point {} rate {:?}, got point {} rate {:?}",
+                        f.point, f.rate, s.point, s.rate
+                    ),
+                ));
+            }
+            if !(s.extreme_eig.is_finite() && (s.extreme_eig - f.extreme_eig).abs() <= f.allowance)
+            {
+                return Err(self.refuse(
+                    &format!("margins[{i}].extreme_eig"),
+                    format!(
+                        "stored {:e} but the check recomputes {:e}",
+                        s.extreme_eig, f.extreme_eig
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Every check of these coefficients on `systems` at `points`, pass or fail (for the
+    /// strict slack of a re-solve).
+    pub fn margins_unchecked(
+        &self,
+        points: &[f64],
+        systems: &[StateSpace],
+    ) -> Result<Vec<PointMargin>> {
+        self.validate_header()?;
+        let pk = self.coefficients()?;
+        self.validate_systems(pk[0].nrows(), points, systems)?;
+        Ok(self.compute(&pk, points, systems))
+    }
+
+    /// The smallest slack of all stored checks.
+    pub fn min_slack(&self) -> f64 {
+        self.margins
+            .iter()
+            .map(PointMargin::slack)
+            .fold(f64::INFINITY, f64::min)
+    }
+}
