@@ -193,7 +193,7 @@ pub fn run_rate_design(setup: &DesignSetup, log: &mut dyn FnMut(&str)) -> Result
         rs.normalization[1]
     ));
     let syn = synthesize_rate(&rs.problem, &rs.options, log)?;
-    let file = rate_controller_file(setup, rd, &rs, &syn, log)?;
+    // the dense re-check first: it is reported even when the certificate then fails
     let dense = dense_recheck(&rs, &syn, DENSE_FACTOR)?;
     log(&format!(
         "dense re-check ({}x grid, {} temperatures, controller interpolated as shipped): {} of {} checks violated",
@@ -208,6 +208,7 @@ pub fn run_rate_design(setup: &DesignSetup, log: &mut dyn FnMut(&str)) -> Result
             v.what, v.theta, v.rate, v.check.extreme_eig, v.check.allowance
         ));
     }
+    let file = rate_controller_file(setup, rd, &rs, &syn, log)?;
     Ok(RateRun {
         file,
         synthesis: syn,
