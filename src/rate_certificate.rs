@@ -120,6 +120,24 @@ pub fn p_coefficients(
         .collect()
 }
 
+/// The basis values `t^(p_k)` and their time derivatives `p_k t^(p_k - 1) t_dot` at the
+/// normalized parameter `t` moving at `t_dot` (the one evaluation of the basis, for the f64
+/// check here and the analysis SDP of `design::rate_certify`).
+pub fn basis_values(powers: &[u32], t: f64, t_dot: f64) -> (Vec<f64>, Vec<f64>) {
+    powers
+        .iter()
+        .map(|&p| {
+            let f = t.powi(p as i32);
+            let df = if p == 0 {
+                0.0
+            } else {
+                p as f64 * t.powi(p as i32 - 1) * t_dot
+            };
+            (f, df)
+        })
+        .unzip()
+}
+
 /// `P` and `dP/dt` at the parameter value `theta` and rate `rate`, with the Frobenius terms of
 /// each sum (for the allowances).
 struct Evaluated {
@@ -209,13 +227,8 @@ impl RateBoundedCertificate {
             pd: DMatrix::zeros(n, n),
             pd_terms: 0.0,
         };
-        for (&pw, m) in self.basis_powers.iter().zip(pk) {
-            let f = t.powi(pw as i32);
-            let df = if pw == 0 {
-                0.0
-            } else {
-                pw as f64 * t.powi(pw as i32 - 1) * tdot
-            };
+        let (fs, dfs) = basis_values(&self.basis_powers, t, tdot);
+        for ((f, df), m) in fs.into_iter().zip(dfs).zip(pk) {
             e.p += m * f;
             e.pd += m * df;
             e.p_terms += f.abs() * frobenius(m);
@@ -306,6 +319,31 @@ impl RateBoundedCertificate {
         }
     }
 
+    /// The certificate's data without margins and without any check (for
+    /// [`Self::margins_unchecked`] on a point that may fail; [`Self::issue`] checks it).
+    pub fn unissued(
+        loop_name: &str,
+        gamma: f64,
+        rate_bound: f64,
+        [center, half_width]: [f64; 2],
+        basis_powers: Vec<u32>,
+        p_coefficients: &[DMatrix<f64>],
+        variant: &str,
+    ) -> Self {
+        RateBoundedCertificate {
+            loop_name: loop_name.to_string(),
+            gamma,
+            rate_bound,
+            center,
+            half_width,
+            basis_powers,
+            p_coefficients: p_coefficients.iter().map(to_rows).collect(),
+            variant: variant.to_string(),
+            margins: Vec::new(),
+            rounding_factor: ROUNDING_FACTOR,
+        }
+    }
+
     /// Check the coefficients on `systems` (the loop at each grid point `points`) and store the
     /// margins; `Err` names the failed check, point and rate.
     #[allow(clippy::too_many_arguments)]
@@ -320,18 +358,15 @@ impl RateBoundedCertificate {
         points: &[f64],
         systems: &[StateSpace],
     ) -> Result<Self> {
-        let mut c = RateBoundedCertificate {
-            loop_name: loop_name.to_string(),
+        let mut c = Self::unissued(
+            loop_name,
             gamma,
             rate_bound,
-            center,
-            half_width,
+            [center, half_width],
             basis_powers,
-            p_coefficients: p_coefficients.iter().map(to_rows).collect(),
-            variant: variant.to_string(),
-            margins: Vec::new(),
-            rounding_factor: ROUNDING_FACTOR,
-        };
+            p_coefficients,
+            variant,
+        );
         c.validate_header()?;
         let pk = c.coefficients()?;
         c.validate_systems(pk[0].nrows(), points, systems)?;

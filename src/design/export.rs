@@ -7,12 +7,13 @@ use crate::controller::{
 };
 use crate::error::{Error, Result};
 use crate::interconnect::{FrozenPlant, GeneralizedPlant, U_NAMES, W_NAMES, Y_NAMES, Z_NAMES};
+use crate::lti::StateSpace;
 use crate::synthesis::CertifiedDesign;
 
 use super::config::DesignSetup;
 
 /// The generalized plant of one vertex or grid point as rows.
-pub fn gp_rows(p: &FrozenPlant) -> PlantRows {
+fn gp_rows(p: &FrozenPlant) -> PlantRows {
     PlantRows {
         A: to_rows(&p.a),
         B1: to_rows(&p.b1),
@@ -47,39 +48,20 @@ pub fn controller_file(
     let syn = &design.synthesis;
     let vertices = (0..p.vertices.len())
         .map(|i| {
-            let k = &syn.controller.vertices[i];
-            Vertex {
-                parameters: p.vertices[i].parameters.clone(),
-                controller: ControllerMatrices {
-                    A: to_rows(&k.a),
-                    B: to_rows(&k.b),
-                    C: to_rows(&k.c),
-                    D: to_rows(&k.d),
-                },
-                generalized_plant: gp_rows(&p.vertex_matrices(i)),
-            }
+            vertex(
+                p.vertices[i].parameters.clone(),
+                &syn.controller.vertices[i],
+                &p.vertex_matrices(i),
+            )
         })
         .collect();
-    let names = |n: &[&str]| n.iter().map(|s| s.to_string()).collect();
-    let mut file = ControllerFile {
-        format_version: FORMAT_VERSION,
-        gamma: syn.gamma_opt,
-        parameter_names: vec![crate::model::elastic::TEMPERATURE.to_string()],
-        parameter_bounds: vec![setup.temperature_range],
-        grid: None,
+    let mut file = uncertified_file(
+        setup,
+        syn.gamma_opt,
+        None,
         vertices,
-        w_names: names(&W_NAMES),
-        z_names: names(&Z_NAMES),
-        y_names: names(&Y_NAMES),
-        u_names: names(&U_NAMES),
-        design: design_block(setup, syn.gamma_opt_with_disk)?,
-        certificates: Certificates {
-            synthesis: None,
-            physical_loop: None,
-            rate_bounded: None,
-        },
-        robust: None,
-    };
+        design_block(setup, syn.gamma_opt_with_disk)?,
+    );
     let loops = file.synthesis_closed_loops()?;
     if loops != design.closed_loops {
         return Err(Error::numerical(
@@ -91,6 +73,53 @@ pub fn controller_file(
     file.certificates.synthesis = Some(design.certificate.stored(&name, &loops)?);
     file.validate()?;
     Ok(file)
+}
+
+/// One vertex (or grid point) of a controller file: the controller `k` and the generalized
+/// plant `p` at `parameters`.
+pub fn vertex(parameters: Vec<f64>, k: &StateSpace, p: &FrozenPlant) -> Vertex {
+    Vertex {
+        parameters,
+        controller: ControllerMatrices {
+            A: to_rows(&k.a),
+            B: to_rows(&k.b),
+            C: to_rows(&k.c),
+            D: to_rows(&k.d),
+        },
+        generalized_plant: gp_rows(p),
+    }
+}
+
+/// A hypersonic design's controller file without certificates (the caller issues them on the
+/// loops rebuilt from it): the temperature parameter, the channel names, `grid` (`None` for
+/// the box) and the vertices.
+pub fn uncertified_file(
+    setup: &DesignSetup,
+    gamma_opt: f64,
+    grid: Option<Vec<Vec<f64>>>,
+    vertices: Vec<Vertex>,
+    design: Design,
+) -> ControllerFile {
+    let names = |n: &[&str]| n.iter().map(|s| s.to_string()).collect();
+    ControllerFile {
+        format_version: FORMAT_VERSION,
+        gamma: gamma_opt,
+        parameter_names: vec![crate::model::elastic::TEMPERATURE.to_string()],
+        parameter_bounds: vec![setup.temperature_range],
+        grid,
+        vertices,
+        w_names: names(&W_NAMES),
+        z_names: names(&Z_NAMES),
+        y_names: names(&Y_NAMES),
+        u_names: names(&U_NAMES),
+        design,
+        certificates: Certificates {
+            synthesis: None,
+            physical_loop: None,
+            rate_bounded: None,
+        },
+        robust: None,
+    }
 }
 
 /// The design block of a controller file of `setup` (docs/controller-file.md §4): weights,

@@ -12,11 +12,9 @@ use std::time::Instant;
 
 use nalgebra::DMatrix;
 
-use crate::controller::{
-    to_rows, Certificates, ControllerFile, ControllerMatrices, Vertex, FORMAT_VERSION,
-};
+use crate::controller::ControllerFile;
 use crate::error::{Error, Result};
-use crate::interconnect::{FrozenPlant, ScaledPlant, U_NAMES, W_NAMES, Y_NAMES, Z_NAMES};
+use crate::interconnect::{FrozenPlant, ScaledPlant};
 use crate::rate_certificate::p_coefficients;
 use crate::synthesis::rate::{
     check, synthesize_rate, Basis, BasisTerm, ParameterGrid, PointCheck, RateOptions, RateProblem,
@@ -24,7 +22,7 @@ use crate::synthesis::rate::{
 };
 
 use super::config::{DesignSetup, RateDesign};
-use super::export::{design_block, gp_rows};
+use super::export::{design_block, uncertified_file, vertex};
 use super::rate_certify::{certify_rate, issue_enlarged, AnalysisProblem};
 
 /// The rate-bounded problem of a design: the grid temperatures (degF), the normalization
@@ -235,39 +233,17 @@ fn rate_controller_file(
         .iter()
         .zip(&rs.problem.plants)
         .zip(&syn.controllers)
-        .map(|((&t, p), k)| Vertex {
-            parameters: vec![t],
-            controller: ControllerMatrices {
-                A: to_rows(&k.k.a),
-                B: to_rows(&k.k.b),
-                C: to_rows(&k.k.c),
-                D: to_rows(&k.k.d),
-            },
-            generalized_plant: gp_rows(p),
-        })
+        .map(|((&t, p), k)| vertex(vec![t], &k.k, p))
         .collect();
-    let names = |n: &[&str]| n.iter().map(|s| s.to_string()).collect();
     let mut design = design_block(setup, true)?;
     design.temperature_rate_bound_degF_s = Some(rd.temperature_rate_bound_degF_s);
-    let mut file = ControllerFile {
-        format_version: FORMAT_VERSION,
-        gamma: syn.gamma_opt,
-        parameter_names: vec![crate::model::elastic::TEMPERATURE.to_string()],
-        parameter_bounds: vec![setup.temperature_range],
-        grid: Some(vec![rs.temperatures.clone()]),
+    let mut file = uncertified_file(
+        setup,
+        syn.gamma_opt,
+        Some(vec![rs.temperatures.clone()]),
         vertices,
-        w_names: names(&W_NAMES),
-        z_names: names(&Z_NAMES),
-        y_names: names(&Y_NAMES),
-        u_names: names(&U_NAMES),
         design,
-        certificates: Certificates {
-            synthesis: None,
-            physical_loop: None,
-            rate_bounded: None,
-        },
-        robust: None,
-    };
+    );
     let loops = file.synthesis_closed_loops()?;
     let l = &syn.lyapunov;
     let c = l

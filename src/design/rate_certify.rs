@@ -12,7 +12,7 @@ use nalgebra::DMatrix;
 use crate::error::{Error, Result};
 use crate::lti::linalg::sym;
 use crate::lti::StateSpace;
-use crate::rate_certificate::RateBoundedCertificate;
+use crate::rate_certificate::{basis_values, RateBoundedCertificate};
 use crate::sdp::{AffineMat, Lmi, Sdp, SdpSettings, Sense};
 use crate::synthesis::report::SolveReport;
 
@@ -28,21 +28,6 @@ pub struct AnalysisProblem<'a> {
     pub basis_powers: &'a [u32],
     /// `|d theta/dt| <= rate_bound`.
     pub rate_bound: f64,
-}
-
-fn basis_at(powers: &[u32], t: f64, tdot: f64) -> (Vec<f64>, Vec<f64>) {
-    powers
-        .iter()
-        .map(|&p| {
-            let f = t.powi(p as i32);
-            let df = if p == 0 {
-                0.0
-            } else {
-                p as f64 * t.powi(p as i32 - 1) * tdot
-            };
-            (f, df)
-        })
-        .unzip()
 }
 
 /// One solve: `(P_k, gamma, report)`.
@@ -67,13 +52,13 @@ fn solve(
     };
     for (j, (s, &theta)) in pr.loops.iter().zip(pr.points).enumerate() {
         let t = (theta - mid) / half;
-        let (f, _) = basis_at(pr.basis_powers, t, 0.0);
+        let (f, _) = basis_values(pr.basis_powers, t, 0.0);
         let p = combine(&f);
         let mut pl = Lmi::new(n);
         pl.add(0, 0, &p)?;
         sdp.constrain(&format!("P > 0 point {j}"), pl, Sense::Psd, slack);
         for (e, rate) in [-pr.rate_bound, pr.rate_bound].into_iter().enumerate() {
-            let (_, df) = basis_at(pr.basis_powers, t, rate / half);
+            let (_, df) = basis_values(pr.basis_powers, t, rate / half);
             let pd = combine(&df);
             let mut l = Lmi::new(n + m + q);
             l.add(0, 0, &p.rmul(&s.a).he().add(&pd))?;
@@ -92,19 +77,7 @@ fn solve(
     }
     let name = "rate-bounded closed-loop analysis (certificate)";
     let sol = sdp.solve(name, settings)?;
-    // sdp.solve returns Err for every status but Solved and AlmostSolved
-    let report = SolveReport {
-        problem: name.to_string(),
-        status: sol.status,
-        iterations: sol.iterations,
-        primal_residual: sol.primal_residual,
-        dual_residual: sol.dual_residual,
-        solve_time_s: sol.solve_time_s,
-        setup_time_s: sol.setup_time_s,
-        n_vars: sol.n_vars,
-        n_rows: sol.n_rows,
-        first_attempt: sol.first_attempt,
-    };
+    let report = SolveReport::from(name, &sol);
     Ok((
         pk.iter().map(|v| sym(&sol.value(v))).collect(),
         sol.scalar(&g),
@@ -166,10 +139,15 @@ pub fn certify_rate(
     };
     // the strict slack: 10 x the larger of the largest allowance and the largest miss of the
     // first point, as the quadratic certificate (docs/synthesis.md §7.1)
-    let probe = RateBoundedCertificate {
-        margins: Vec::new(),
-        ..certificate_shell(loop_name, variant, pr, &pk, g1)
-    };
+    let probe = RateBoundedCertificate::unissued(
+        loop_name,
+        g1,
+        pr.rate_bound,
+        pr.normalization,
+        pr.basis_powers.to_vec(),
+        &pk,
+        variant,
+    );
     let m = probe.margins_unchecked(pr.points, pr.loops)?;
     let largest = m.iter().map(|c| c.allowance).fold(0.0, f64::max);
     let miss = m.iter().map(|c| -c.slack()).fold(0.0, f64::max);
@@ -189,25 +167,4 @@ pub fn certify_rate(
         )
     })?;
     Ok((c, vec![r1, r2]))
-}
-
-fn certificate_shell(
-    loop_name: &str,
-    variant: &str,
-    pr: &AnalysisProblem,
-    pk: &[DMatrix<f64>],
-    gamma: f64,
-) -> RateBoundedCertificate {
-    RateBoundedCertificate {
-        loop_name: loop_name.to_string(),
-        gamma,
-        rate_bound: pr.rate_bound,
-        center: pr.normalization[0],
-        half_width: pr.normalization[1],
-        basis_powers: pr.basis_powers.to_vec(),
-        p_coefficients: pk.iter().map(crate::controller::to_rows).collect(),
-        variant: variant.to_string(),
-        margins: Vec::new(),
-        rounding_factor: crate::lti::rounding::ROUNDING_FACTOR,
-    }
 }

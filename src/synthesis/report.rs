@@ -31,7 +31,7 @@ pub struct SolveReport {
 }
 
 impl SolveReport {
-    pub(super) fn from(problem: &str, s: &SdpSolution) -> Self {
+    pub(crate) fn from(problem: &str, s: &SdpSolution) -> Self {
         SolveReport {
             problem: problem.to_string(),
             status: s.status,
