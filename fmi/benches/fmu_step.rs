@@ -4,8 +4,9 @@
 //! dlopened; `tests/c_host/host.c` is the outside-host version and prints its own time).
 //!
 //! Baseline in the same run: the per-step kernel, `sim::zoh::combine` (the interpolated step
-//! map in one pass over the columns), against the route it replaced, p + 1 separate `gemv`s
-//! with nalgebra, on matrices of the FMU's own table shape (n x (n + m), p + 1 = 4).
+//! map in one pass over the columns, AVX2 + FMA where the CPU has them), against its portable
+//! (SSE2) form and the first route, p + 1 separate `gemv`s with nalgebra, on matrices of the
+//! FMU's own table shape (n x (n + m), p + 1 = 4).
 //!
 //! `cargo bench -p hyperlpv-fmi --bench fmu_step [-- RUNS]` with
 //! `HYPERLPV_CONTROLLER=target/controller.json` (else the test fixture controller, which is
@@ -20,7 +21,7 @@ use hyperlpv::controller::ControllerFile;
 use hyperlpv::fmu::guid::guid;
 use hyperlpv::fmu::models::closed_loop::{self, variables::vr};
 use hyperlpv::sim::fixture::fixture_controller;
-use hyperlpv::sim::zoh::combine;
+use hyperlpv::sim::zoh::{combine, combine_portable};
 use hyperlpv_fmi::fmi2Status::fmi2OK;
 use hyperlpv_fmi::*;
 use nalgebra::{DMatrix, DVector};
@@ -141,13 +142,13 @@ fn main() {
         best
     };
     let mut out = vec![0.0; n];
+    let nodes = [&mats[0], &mats[1], &mats[2], &mats[3]];
     let t_new = time(&mut || {
-        combine(
-            [&mats[0], &mats[1], &mats[2], &mats[3]],
-            &l,
-            std::hint::black_box(v.as_slice()),
-            &mut out,
-        );
+        combine(nodes, &l, std::hint::black_box(v.as_slice()), &mut out);
+        std::hint::black_box(&out);
+    });
+    let t_portable = time(&mut || {
+        combine_portable(nodes, &l, std::hint::black_box(v.as_slice()), &mut out);
         std::hint::black_box(&out);
     });
     let mut y = DVector::zeros(n);
@@ -158,12 +159,25 @@ fn main() {
         }
         std::hint::black_box(&y);
     });
+    #[cfg(target_arch = "x86_64")]
+    let fma =
+        std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma");
+    #[cfg(not(target_arch = "x86_64"))]
+    let fma = false;
     println!(
-        "kernel, {n} x {} stencil of 4: one-pass combine {:.1} ns, 4 x nalgebra gemv (before) {:.1} ns, \
-         ratio {:.2}x",
+        "kernel, {n} x {} stencil of 4: combine as dispatched ({}) {:.1} ns, portable one-pass \
+         combine {:.1} ns, 4 x nalgebra gemv (the first route) {:.1} ns; ratios {:.2}x over the \
+         portable one, {:.2}x over the gemvs",
         n + m,
+        if fma {
+            "AVX2 + FMA"
+        } else {
+            "portable: no AVX2/FMA on this CPU"
+        },
         t_new * 1e9,
+        t_portable * 1e9,
         t_old * 1e9,
+        t_portable / t_new,
         t_old / t_new
     );
 }

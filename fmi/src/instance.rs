@@ -408,7 +408,11 @@ impl Instance {
 
     /// fmi2DoStep.
     pub fn do_step(&mut self, t: f64, h: f64) -> Status {
-        let call = &self.call_name("DoStep");
+        // A static name: this is called every step, and nothing on the path allocates.
+        let call = match self.version {
+            Version::Fmi2 => "fmi2DoStep",
+            Version::Fmi3 => "fmi3DoStep",
+        };
         if let Err(s) = self.check(Call::DoStep, call) {
             return s;
         }

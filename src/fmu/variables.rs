@@ -457,15 +457,15 @@ impl VariableStore {
         self.values[k]
     }
 
+    /// Position of `vr` of type `ty`, refusing an unknown reference.
+    pub fn index_checked(&self, ty: VarType, vr: u32) -> Result<usize, ModelError> {
+        self.index(ty, vr)
+            .ok_or_else(|| ModelError::Refused(format!("unknown {ty:?} value reference {vr}")))
+    }
+
     /// Positions of `vrs` of type `ty`, refusing an unknown reference.
     pub fn indices(&self, ty: VarType, vrs: &[u32]) -> Result<Vec<usize>, ModelError> {
-        vrs.iter()
-            .map(|vr| {
-                self.index(ty, *vr).ok_or_else(|| {
-                    ModelError::Refused(format!("unknown {ty:?} value reference {vr}"))
-                })
-            })
-            .collect()
+        vrs.iter().map(|vr| self.index_checked(ty, *vr)).collect()
     }
 
     /// Set values (as f64; Integers and Booleans converted by the caller). The whole call is
@@ -479,9 +479,10 @@ impl VariableStore {
         values: &[f64],
         phase: Phase,
     ) -> Result<SetReport, ModelError> {
-        let idx = self.indices(ty, vrs)?;
-        for k in &idx {
-            let var = &self.vars[*k];
+        // Validated in a first pass over the references (no allocation: a host sets inputs
+        // every step), applied in a second.
+        for vr in vrs {
+            let var = &self.vars[self.index_checked(ty, *vr)?];
             match var.causality {
                 Causality::Output => {
                     return Err(ModelError::Refused(format!(
@@ -499,18 +500,19 @@ impl VariableStore {
             }
         }
         let mut report = SetReport::default();
-        for (k, v) in idx.iter().zip(values) {
-            let var = self.vars[*k];
+        for (vr, v) in vrs.iter().zip(values) {
+            let k = self.index_checked(ty, *vr)?;
+            let var = self.vars[k];
             if let Some(reason) = refusal(&var, *v) {
                 report.discarded.push(format!(
                     "value {v} for '{}' refused ({reason}); keeping {}",
-                    var.name, self.values[*k]
+                    var.name, self.values[k]
                 ));
             } else {
-                if var.causality == Causality::Parameter && self.values[*k] != *v {
+                if var.causality == Causality::Parameter && self.values[k] != *v {
                     report.parameters_changed = true;
                 }
-                self.values[*k] = *v;
+                self.values[k] = *v;
             }
         }
         Ok(report)

@@ -138,6 +138,34 @@ impl AffineLinear {
         columns(&self.d0, &self.d1, w, y);
     }
 
+    /// Output `i` alone, `y_i = C_i(T) x + D_i(T) w`: what a host reading one output pays
+    /// for (docs/simulation.md §5.1). Its terms are summed in the order of [`Self::output_into`]
+    /// (j = 0, 1, ... then k = 0, 1, ...), so it equals that routine's `y[i]` bit for bit.
+    pub fn output_row(&self, t: f64, x: &[f64], w: &[f64], i: usize) -> f64 {
+        assert!(
+            i < self.ny() && x.len() == self.nx() && w.len() == self.nw(),
+            "output_row: shapes"
+        );
+        // Row i of the column-major matrices: entry (i, j) at i + j ny.
+        let ny = self.ny();
+        let (c0, c1, d0, d1) = (
+            self.c0.as_slice(),
+            self.c1.as_slice(),
+            self.d0.as_slice(),
+            self.d1.as_slice(),
+        );
+        let mut s = 0.0;
+        for (j, xj) in x.iter().enumerate() {
+            let e = i + j * ny;
+            s += (c0[e] + t * c1[e]) * xj;
+        }
+        for (k, wk) in w.iter().enumerate() {
+            let e = i + k * ny;
+            s += (d0[e] + t * d1[e]) * wk;
+        }
+        s
+    }
+
     /// The derivative x' = A(T) x + B(T) w (used by reference integrators in tests).
     pub fn derivative(&self, t: f64, x: &DVector<f64>, w: &[f64]) -> DVector<f64> {
         let wv = DVector::from_column_slice(w);

@@ -87,6 +87,11 @@ impl PiecewiseAffine {
     pub fn output_into(&self, t: f64, x: &DVector<f64>, w: &[f64], y: &mut [f64]) {
         self.at(t).output_into(t, x, w, y)
     }
+
+    /// Output `i` alone, of the cell holding T ([`AffineLinear::output_row`]).
+    pub fn output_row(&self, t: f64, x: &[f64], w: &[f64], i: usize) -> f64 {
+        self.at(t).output_row(t, x, w, i)
+    }
 }
 
 /// Exact zero-order-hold stepping of a [`PiecewiseAffine`] system: one propagator per cell,

@@ -122,6 +122,9 @@ pub struct ZohPropagator {
     tables: Vec<StepTable>,
     v: DVector<f64>,
     out: DVector<f64>,
+    /// The interpolated step's result, `n` rounded up to a multiple of 4 (the table nodes
+    /// carry zero rows to that size, so [`combine`] has no scalar rest).
+    out_padded: Vec<f64>,
     /// Exponentials computed so far (for reporting).
     exponentials: u64,
 }
@@ -192,12 +195,62 @@ fn log_norm(z: &DMatrix<f64>) -> f64 {
 }
 
 /// `out = sum_i l[i] E_i v`, the interpolated step map applied to `v = [x; w]`
-/// (docs/simulation.md §5), in one pass over the columns with the K = p + 1 stencil matrices
-/// read side by side: each `out[r]` is loaded and stored once per column instead of once per
-/// matrix and column, and the fixed K lets the compiler unroll the sum and vectorize over r.
-/// Equal to K `gemv`s up to the order of the additions (tested against that route); the
-/// result is still a pure function of (v, l, nodes), so steps stay history independent.
+/// (docs/simulation.md §5.1), in one pass over the columns with the K = p + 1 stencil
+/// matrices read side by side: each `out[r]` is loaded and stored once per column instead of
+/// once per matrix and column, and the fixed K lets the compiler unroll the sum and vectorize
+/// over r. On an x86-64 CPU with AVX2 and FMA (detected at run time, so the FMU still loads on
+/// the SSE2 baseline) the same loop runs 4 lanes wide with fused multiply-adds
+/// ([`combine_portable`] otherwise). Equal to K `gemv`s up to the rounding of the additions
+/// (tested against that route); the result is still a pure function of (v, l, nodes) on a
+/// given CPU, so steps stay history independent.
 pub fn combine<const K: usize>(
+    nodes: [&DMatrix<f64>; K],
+    l: &[f64; K],
+    v: &[f64],
+    out: &mut [f64],
+) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma") {
+        // SAFETY: the CPU has the features `combine_fma` is compiled for (checked above).
+        unsafe { combine_fma(nodes, l, v, out) };
+        return;
+    }
+    combine_portable(nodes, l, v, out)
+}
+
+/// [`combine`] on the target's baseline instruction set (SSE2 on x86-64): separate multiply
+/// and add, 2 lanes.
+pub fn combine_portable<const K: usize>(
+    nodes: [&DMatrix<f64>; K],
+    l: &[f64; K],
+    v: &[f64],
+    out: &mut [f64],
+) {
+    combine_body::<K, false>(nodes, l, v, out)
+}
+
+/// [`combine`] compiled for AVX2 + FMA.
+///
+/// # Safety
+/// The CPU must support AVX2 and FMA.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn combine_fma<const K: usize>(
+    nodes: [&DMatrix<f64>; K],
+    l: &[f64; K],
+    v: &[f64],
+    out: &mut [f64],
+) {
+    combine_body::<K, true>(nodes, l, v, out)
+}
+
+/// The loop of [`combine`]; `FUSED` uses `mul_add` (one rounding per term; only worth it
+/// where the CPU has FMA, else it would call the library `fma`). The rows go in blocks of 32,
+/// then one block of the rest's multiple of 4, then 2 and 1, each block's sums kept in
+/// registers over all columns and written once; within a row the terms are summed in the order j = 0, 1, ...,
+/// then i = 0, ..., K - 1, the order of the column-by-column loop this replaced.
+#[inline(always)]
+fn combine_body<const K: usize, const FUSED: bool>(
     nodes: [&DMatrix<f64>; K],
     l: &[f64; K],
     v: &[f64],
@@ -209,21 +262,101 @@ pub fn combine<const K: usize>(
         cols.iter().all(|c| c.len() == n * v.len()),
         "stencil shapes"
     );
-    out.fill(0.0);
-    for (j, vj) in v.iter().enumerate() {
-        let c: [f64; K] = std::array::from_fn(|i| l[i] * vj);
-        // (`[j * n..][..n]`: every slice has the length of `out`, so the index checks
-        // below are provably in range and vanish)
-        let col: [&[f64]; K] = std::array::from_fn(|i| &cols[i][j * n..][..n]);
-        for r in 0..n {
-            let mut s = out[r];
-            for i in 0..K {
-                s += c[i] * col[i][r];
+    let mut r0 = 0;
+    while n - r0 >= 32 {
+        row_block::<K, 32, FUSED>(&cols, l, v, r0, &mut out[r0..r0 + 32]);
+        r0 += 32;
+    }
+    // The rest as one block of a multiple of 4 rows (the propagator pads its tables to a
+    // multiple of 4, so its rest ends here), then 2 and 1.
+    let q = (n - r0) / 4;
+    if q > 0 {
+        let o = &mut out[r0..r0 + 4 * q];
+        match q {
+            1 => row_block::<K, 4, FUSED>(&cols, l, v, r0, o),
+            2 => row_block::<K, 8, FUSED>(&cols, l, v, r0, o),
+            3 => row_block::<K, 12, FUSED>(&cols, l, v, r0, o),
+            4 => row_block::<K, 16, FUSED>(&cols, l, v, r0, o),
+            5 => row_block::<K, 20, FUSED>(&cols, l, v, r0, o),
+            6 => row_block::<K, 24, FUSED>(&cols, l, v, r0, o),
+            _ => row_block::<K, 28, FUSED>(&cols, l, v, r0, o),
+        }
+        r0 += 4 * q;
+    }
+    for b in [2, 1] {
+        if n - r0 >= b {
+            let o = &mut out[r0..r0 + b];
+            match b {
+                2 => row_block::<K, 2, FUSED>(&cols, l, v, r0, o),
+                _ => row_block::<K, 1, FUSED>(&cols, l, v, r0, o),
             }
-            out[r] = s;
+            r0 += b;
         }
     }
 }
+
+/// Rows `r0 .. r0 + B` of [`combine`], summed in `B` accumulators.
+#[inline(always)]
+fn row_block<const K: usize, const B: usize, const FUSED: bool>(
+    cols: &[&[f64]; K],
+    l: &[f64; K],
+    v: &[f64],
+    r0: usize,
+    out: &mut [f64],
+) {
+    let n = cols[0].len() / v.len().max(1);
+    assert!(
+        r0 + B <= n && cols.iter().all(|c| c.len() == n * v.len()) && out.len() == B,
+        "row block shapes"
+    );
+    let base: [*const f64; K] = std::array::from_fn(|i| cols[i].as_ptr());
+    let mut acc = [0.0f64; B];
+    for (j, vj) in v.iter().enumerate() {
+        for i in 0..K {
+            let c = l[i] * vj;
+            // SAFETY: column j of node i holds rows j n .. (j + 1) n of a slice of length
+            // n v.len() (asserted above), and r0 + B <= n, so the B values read are in it.
+            // (A checked slice here costs more than the multiply-adds it feeds.)
+            let col: &[f64; B] = unsafe { &*(base[i].add(j * n + r0) as *const [f64; B]) };
+            for r in 0..B {
+                acc[r] = if FUSED {
+                    c.mul_add(col[r], acc[r])
+                } else {
+                    acc[r] + c * col[r]
+                };
+            }
+        }
+    }
+    out.copy_from_slice(&acc);
+}
+
+/// The degree-`p` Lagrange weights `l_i(theta) = prod_{j != i} (theta - j) / (i - j)` of the
+/// nodes 0, 1, ..., p at `theta` (p <= 9) in O(p): the numerators from prefix and suffix
+/// products, the denominators `(-1)^(p - i) i! (p - i)!` exact in f64 (p + 1 divisions
+/// instead of p (p + 1)).
+fn lagrange_weights(theta: f64, p: usize) -> [f64; 10] {
+    assert!(p < 10, "Lagrange degree {p} > 9");
+    let mut l = [0.0; 10];
+    // prefix products: l[i] = prod_{j < i} (theta - j)
+    let mut acc = 1.0;
+    for (i, li) in l.iter_mut().enumerate().take(p + 1) {
+        *li = acc;
+        acc *= theta - i as f64;
+    }
+    // suffix products and the denominators
+    let mut acc = 1.0;
+    for i in (0..=p).rev() {
+        let sign = if (p - i) % 2 == 0 { 1.0 } else { -1.0 };
+        l[i] *= acc * sign / (FACTORIAL[i] * FACTORIAL[p - i]);
+        acc *= theta - i as f64;
+    }
+    l
+}
+
+/// 0!, 1!, ..., 9! (exact in f64).
+const FACTORIAL: [f64; 10] = [
+    1.0, 1.0, 2.0, 6.0, 24.0, 120.0, 720.0, 5040.0, 40320.0, 362880.0,
+];
 
 impl ZohPropagator {
     /// A propagator for `sys` with T in `[t_lo, t_hi]`.
@@ -264,6 +397,7 @@ impl ZohPropagator {
             tables: Vec::new(),
             v: DVector::zeros(n + m),
             out: DVector::zeros(n),
+            out_padded: vec![0.0; n.next_multiple_of(4)],
             exponentials: 0,
         })
     }
@@ -404,10 +538,9 @@ impl ZohPropagator {
         if !t.is_finite() {
             return Err(Error::invalid("T", format!("non-finite {t}")));
         }
-        self.v.rows_mut(0, self.n).copy_from(x);
-        for (k, wk) in w.iter().enumerate() {
-            self.v[self.n + k] = *wk;
-        }
+        let v = self.v.as_mut_slice();
+        v[..self.n].copy_from_slice(x.as_slice());
+        v[self.n..].copy_from_slice(w);
         let k = self.table_index(h)?;
         let scheme = self.tables[k].scheme;
         match scheme {
@@ -437,23 +570,15 @@ impl ZohPropagator {
                     if self.tables[k].nodes[j].is_none() {
                         let tj = origin + j as f64 * dt;
                         let e = self.exponential(tj, h)?;
-                        self.tables[k].nodes[j] = Some(e);
+                        let mut padded = DMatrix::zeros(self.out_padded.len(), e.ncols());
+                        padded.rows_mut(0, self.n).copy_from(&e);
+                        self.tables[k].nodes[j] = Some(padded);
                     }
                 }
-                let mut l = [0.0; 10];
-                for (i, li) in l.iter_mut().enumerate().take(p + 1) {
-                    let xi = (first + i) as f64;
-                    *li = 1.0;
-                    for jj in 0..=p {
-                        if jj != i {
-                            let xj = (first + jj) as f64;
-                            *li *= (u - xj) / (xi - xj);
-                        }
-                    }
-                }
+                let l = lagrange_weights(u - first as f64, p);
                 let tb = &self.tables[k];
                 let node = |i: usize| tb.nodes[first + i].as_ref().expect("node built above");
-                let (v, out) = (self.v.as_slice(), self.out.as_mut_slice());
+                let (v, out) = (self.v.as_slice(), self.out_padded.as_mut_slice());
                 match p {
                     1 => combine([node(0), node(1)], &[l[0], l[1]], v, out),
                     3 => combine(
@@ -476,6 +601,8 @@ impl ZohPropagator {
                     ),
                     _ => combine(std::array::from_fn::<_, 10, _>(node), &l, v, out),
                 }
+                x.as_mut_slice().copy_from_slice(&self.out_padded[..self.n]);
+                return Ok(());
             }
         }
         x.copy_from(&self.out);
@@ -509,9 +636,9 @@ mod tests {
         .unwrap()
     }
 
-    /// The one-pass kernel against the K separate `gemv`s it replaces (the route before it),
-    /// on random 7 x 9 matrices: equal to 1e-15 relative (only the order of the additions
-    /// differs).
+    /// The one-pass kernel (as dispatched on this CPU, and the portable one) against the K
+    /// separate `gemv`s it replaces (the route before it), on random 7 x 9 matrices: equal to
+    /// 1e-15 relative (only the rounding of the additions differs).
     #[test]
     fn combine_equals_separate_products() {
         use rand::{Rng, SeedableRng};
@@ -526,15 +653,50 @@ mod tests {
         for (m, li) in mats.iter().zip(l) {
             reference.gemv(li, m, &v, 1.0);
         }
+        let nodes = [&mats[0], &mats[1], &mats[2], &mats[3]];
         let mut out = vec![f64::NAN; 7];
-        combine(
-            [&mats[0], &mats[1], &mats[2], &mats[3]],
-            &l,
-            v.as_slice(),
-            &mut out,
-        );
-        for (a, b) in out.iter().zip(reference.iter()) {
+        let mut portable = vec![f64::NAN; 7];
+        combine(nodes, &l, v.as_slice(), &mut out);
+        combine_portable(nodes, &l, v.as_slice(), &mut portable);
+        for ((a, p), b) in out.iter().zip(&portable).zip(reference.iter()) {
             assert!((a - b).abs() <= 1e-15 * reference.amax(), "{a} vs {b}");
+            assert!((p - b).abs() <= 1e-15 * reference.amax(), "{p} vs {b}");
+        }
+    }
+
+    /// The weights against the textbook product formula (1e-13 relative), and their defining
+    /// property: they reproduce every polynomial of degree <= p (so they sum to 1), to 1e-14
+    /// of the sum of the terms' magnitudes (the rounding of the sum).
+    #[test]
+    fn lagrange_weights_against_the_product_formula() {
+        for p in [1, 3, 5, 7, 9] {
+            for &theta in &[0.0, 0.37, 1.0, 1.5, 2.9, (p as f64) / 2.0 + 0.123] {
+                let l = lagrange_weights(theta, p);
+                for (i, li) in l.iter().enumerate().take(p + 1) {
+                    let mut direct = 1.0;
+                    for j in 0..=p {
+                        if j != i {
+                            direct *= (theta - j as f64) / (i as f64 - j as f64);
+                        }
+                    }
+                    assert!(
+                        (li - direct).abs() <= 1e-13 * direct.abs().max(1.0),
+                        "p {p}"
+                    );
+                }
+                assert!(l[p + 1..].iter().all(|v| *v == 0.0));
+                for k in 0..=p as i32 {
+                    let terms = (0..=p).map(|i| l[i] * (i as f64).powi(k));
+                    let interp: f64 = terms.clone().sum();
+                    // rounding of the sum: relative to the sum of the terms' magnitudes
+                    let scale: f64 = terms.map(f64::abs).sum();
+                    let exact = theta.powi(k);
+                    assert!(
+                        (interp - exact).abs() <= 1e-14 * scale.max(1.0),
+                        "p {p}, theta {theta}, degree {k}: {interp} vs {exact}"
+                    );
+                }
+            }
         }
     }
 

@@ -36,7 +36,7 @@ pub unsafe fn vr_slice<'a>(
 ///
 /// # Safety
 /// `vr` and `value` hold `nvr` elements.
-pub unsafe fn get_values<T, U: Clone + Default>(
+pub unsafe fn get_values<T, U: Copy + Default>(
     inst: &mut Instance,
     call: &str,
     vr: *const u32,
@@ -49,22 +49,36 @@ pub unsafe fn get_values<T, U: Clone + Default>(
         Ok(v) => v,
         Err(s) => return s,
     };
-    let mut tmp = vec![U::default(); nvr];
-    let s = inst.get(call, |m| read(m, vrs, &mut tmp));
-    if s == OK && nvr > 0 {
-        let out = std::slice::from_raw_parts_mut(value, nvr);
-        for (o, v) in out.iter_mut().zip(&tmp) {
-            *o = convert(v);
+    with_scratch(nvr, |tmp: &mut [U]| {
+        let s = inst.get(call, |m| read(m, vrs, tmp));
+        if s == OK && nvr > 0 {
+            let out = std::slice::from_raw_parts_mut(value, nvr);
+            for (o, v) in out.iter_mut().zip(tmp.iter()) {
+                *o = convert(v);
+            }
         }
+        s
+    })
+}
+
+/// Run `f` on a scratch slice of `n` default values: on the stack for the usual handful of
+/// references (a host sets and gets a few values every step, and nothing on that path
+/// allocates), on the heap above that.
+fn with_scratch<U: Copy + Default, R>(n: usize, f: impl FnOnce(&mut [U]) -> R) -> R {
+    const ON_STACK: usize = 16;
+    if n <= ON_STACK {
+        let mut buf = [U::default(); ON_STACK];
+        f(&mut buf[..n])
+    } else {
+        f(&mut vec![U::default(); n])
     }
-    s
 }
 
 /// Set `nvr` values of type `T`, converted to `U` by `convert`, through `write`.
 ///
 /// # Safety
 /// `vr` and `value` hold `nvr` elements.
-pub unsafe fn set_values<T, U>(
+pub unsafe fn set_values<T, U: Copy + Default>(
     inst: &mut Instance,
     call: &str,
     vr: *const u32,
@@ -77,15 +91,14 @@ pub unsafe fn set_values<T, U>(
         Ok(v) => v,
         Err(s) => return s,
     };
-    let vals: Vec<U> = if nvr == 0 {
-        Vec::new()
-    } else {
-        std::slice::from_raw_parts(value, nvr)
-            .iter()
-            .map(convert)
-            .collect()
-    };
-    inst.set(call, |m, phase| write(m, vrs, &vals, phase))
+    with_scratch(nvr, |vals: &mut [U]| {
+        if nvr > 0 {
+            for (u, v) in vals.iter_mut().zip(std::slice::from_raw_parts(value, nvr)) {
+                *u = convert(v);
+            }
+        }
+        inst.set(call, |m, phase| write(m, vrs, vals, phase))
+    })
 }
 
 /// Set Integer-valued variables from 64-bit values (FMI 3's Int64 access to the models'

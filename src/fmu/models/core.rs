@@ -47,19 +47,17 @@ pub struct AffineCore {
     x: Vec<f64>,
     scratch: DVector<f64>,
     w: Vec<f64>,
-    y: Vec<f64>,
 }
 
 impl AffineCore {
-    /// `nx` states, `nw` inputs besides T, `ny` outputs.
-    pub fn new(nx: usize, nw: usize, ny: usize) -> Self {
+    /// `nx` states, `nw` inputs besides T.
+    pub fn new(nx: usize, nw: usize) -> Self {
         AffineCore {
             built: None,
             dirty: true,
             x: vec![0.0; nx],
             scratch: DVector::zeros(nx),
             w: vec![0.0; nw],
-            y: vec![0.0; ny],
         }
     }
 
@@ -68,12 +66,18 @@ impl AffineCore {
         self.dirty = true;
     }
 
+    /// Whether the system is built and current (no rebuild needed): the models check it
+    /// before assembling what a rebuild would need, since they ask every step.
+    pub fn is_current(&self) -> bool {
+        self.built.is_some() && !self.dirty
+    }
+
     /// Build the system with `build` unless it is built and clean.
     pub fn ensure(
         &mut self,
         build: impl FnOnce() -> crate::Result<PiecewiseAffine>,
     ) -> Result<(), ModelError> {
-        if self.built.is_some() && !self.dirty {
+        if self.is_current() {
             return Ok(());
         }
         let sys = build().map_err(|e| ModelError::Failed(format!("building the model: {e}")))?;
@@ -98,12 +102,11 @@ impl AffineCore {
         self.scratch.as_mut_slice().copy_from_slice(&self.x);
     }
 
-    /// The outputs at temperature `t` and inputs `w` (the system must be built).
-    pub fn outputs(&mut self, t: f64, w: &[f64]) -> &[f64] {
-        self.load(w);
+    /// Output `row` alone at temperature `t` and inputs `w` (the system must be built): a
+    /// host that reads one output per step pays for one row, not the whole output map.
+    pub fn output(&self, t: f64, w: &[f64], row: usize) -> f64 {
         let b = self.built.as_ref().expect("system built");
-        b.sys.output_into(t, &self.scratch, &self.w, &mut self.y);
-        &self.y
+        b.sys.output_row(t, &self.x, w, row)
     }
 
     /// One step of length `h` at temperature `t` with inputs `w` (the system must be
@@ -116,7 +119,7 @@ impl AffineCore {
                 "step failed (not applied): {e}"
             )));
         }
-        if self.scratch.iter().any(|v| !v.is_finite()) {
+        if !self.scratch.as_slice().iter().all(|v| v.is_finite()) {
             return Err(ModelError::Failed(
                 "the state became non-finite; step not applied".into(),
             ));

@@ -85,7 +85,7 @@ impl ClosedLoopModel {
             slots,
             plant,
             controller,
-            core: AffineCore::new(nx, 2, out::COUNT),
+            core: AffineCore::new(nx, 2),
             rate: RateWatch::new(file.design.temperature_rate_bound_degF_s),
         })
     }
@@ -111,6 +111,9 @@ impl ClosedLoopModel {
     }
 
     fn ensure(&mut self) -> Result<(), ModelError> {
+        if self.core.is_current() {
+            return Ok(());
+        }
         let settings = self.settings();
         let (plant, controller) = (&self.plant, &self.controller);
         self.core.ensure(|| {
@@ -119,49 +122,48 @@ impl ClosedLoopModel {
         })
     }
 
+    /// Values of `vrs`; each output is computed alone at the current state, temperature and
+    /// inputs (one row of the output map, docs/simulation.md §5.1), nothing allocated.
     fn read(&mut self, ty: VarType, vrs: &[u32], out: &mut [f64]) -> Result<(), ModelError> {
-        let idx = self.store.indices(ty, vrs)?;
-        let vars = self.store.vars();
-        if !idx.iter().any(|k| vars[*k].causality == Causality::Output) {
-            for (o, k) in out.iter_mut().zip(&idx) {
-                *o = self.store.at(*k);
-            }
-            return Ok(());
+        // The whole call is validated before anything is computed or written.
+        let mut any_output = false;
+        for vr in vrs {
+            let k = self.store.index_checked(ty, *vr)?;
+            any_output |= self.store.vars()[k].causality == Causality::Output;
         }
-        self.ensure()?;
+        if any_output {
+            self.ensure()?;
+        }
         let t = self.store.at(self.slots.temperature);
         let w = self.inputs();
-        let y: Vec<f64> = self.core.outputs(t, &w).to_vec();
-        for (o, k) in out.iter_mut().zip(&idx) {
-            let var = &vars[*k];
-            *o = if var.causality != Causality::Output {
-                self.store.at(*k)
-            } else {
-                match var.vr {
-                    vr::ALPHA => y[out::ALPHA],
-                    vr::ALPHA_DESIRED => y[out::ALPHA_DESIRED],
-                    vr::ALPHA_MEASURED => y[out::ALPHA_MEASURED],
-                    vr::ELEVON => y[out::ELEVON],
-                    vr::CONTROLLER_CMD => y[out::CONTROLLER_CMD],
-                    vr::PITCH_RATE => y[out::PITCH_RATE],
-                    vr::PITCH_ANGLE => y[out::PITCH_ANGLE],
-                    vr::VELOCITY => y[out::VELOCITY],
-                    vr::ALTITUDE => y[out::ALTITUDE],
-                    vr::MODE_FREQUENCY | vr::MODE_DAMPING => {
-                        let (f, z) = self.plant.mode_frequency_damping(
-                            t,
-                            self.store.at(self.slots.delta_damping),
-                            self.store.at(self.slots.delta_frequency),
-                        );
-                        if var.vr == vr::MODE_FREQUENCY {
-                            f
-                        } else {
-                            z
-                        }
-                    }
-                    other => unreachable!("output value reference {other} has no row"),
+        for (o, r) in out.iter_mut().zip(vrs) {
+            let k = self.store.index_checked(ty, *r)?;
+            if self.store.vars()[k].causality != Causality::Output {
+                *o = self.store.at(k);
+                continue;
+            }
+            let row = match *r {
+                vr::ALPHA => out::ALPHA,
+                vr::ALPHA_DESIRED => out::ALPHA_DESIRED,
+                vr::ALPHA_MEASURED => out::ALPHA_MEASURED,
+                vr::ELEVON => out::ELEVON,
+                vr::CONTROLLER_CMD => out::CONTROLLER_CMD,
+                vr::PITCH_RATE => out::PITCH_RATE,
+                vr::PITCH_ANGLE => out::PITCH_ANGLE,
+                vr::VELOCITY => out::VELOCITY,
+                vr::ALTITUDE => out::ALTITUDE,
+                vr::MODE_FREQUENCY | vr::MODE_DAMPING => {
+                    let (f, z) = self.plant.mode_frequency_damping(
+                        t,
+                        self.store.at(self.slots.delta_damping),
+                        self.store.at(self.slots.delta_frequency),
+                    );
+                    *o = if *r == vr::MODE_FREQUENCY { f } else { z };
+                    continue;
                 }
+                other => unreachable!("output value reference {other} has no row"),
             };
+            *o = self.core.output(t, &w, row);
         }
         Ok(())
     }

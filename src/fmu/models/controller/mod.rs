@@ -55,12 +55,15 @@ impl ControllerModel {
             scheduling: store.index_of(VarType::Integer, vr::SCHEDULING),
             store,
             controller,
-            core: AffineCore::new(nx, 2, 1),
+            core: AffineCore::new(nx, 2),
             rate: RateWatch::new(file.design.temperature_rate_bound_degF_s),
         })
     }
 
     fn ensure(&mut self) -> Result<(), ModelError> {
+        if self.core.is_current() {
+            return Ok(());
+        }
         let scheduling =
             Scheduling::from_code(self.store.at(self.scheduling) as i32).unwrap_or(Scheduling::Lpv);
         let controller = &self.controller;
@@ -72,18 +75,24 @@ impl ControllerModel {
     }
 
     fn read(&mut self, ty: VarType, vrs: &[u32], out: &mut [f64]) -> Result<(), ModelError> {
-        let idx = self.store.indices(ty, vrs)?;
-        let vars = self.store.vars();
+        // The whole call is validated before anything is computed or written; nothing is
+        // allocated (a host reads the command every step).
+        let mut any_output = false;
+        for r in vrs {
+            let k = self.store.index_checked(ty, *r)?;
+            any_output |= self.store.vars()[k].causality == Causality::Output;
+        }
         let mut y = None;
-        if idx.iter().any(|k| vars[*k].causality == Causality::Output) {
+        if any_output {
             self.ensure()?;
             let (t, w) = (self.store.at(self.temperature), self.w());
-            y = Some(self.core.outputs(t, &w)[0]);
+            y = Some(self.core.output(t, &w, 0));
         }
-        for (o, k) in out.iter_mut().zip(&idx) {
-            *o = match (vars[*k].causality, y) {
+        for (o, r) in out.iter_mut().zip(vrs) {
+            let k = self.store.index_checked(ty, *r)?;
+            *o = match (self.store.vars()[k].causality, y) {
                 (Causality::Output, Some(u)) => u,
-                _ => self.store.at(*k),
+                _ => self.store.at(k),
             };
         }
         Ok(())
