@@ -1,22 +1,21 @@
 //! The fast mixed-mu upper bound against the LMI D-G bound (issue 17, item 2;
 //! docs/analysis.md §7), on the default design's closed loop and on seeded random systems.
 //!
-//! At every frequency where both run, the fast bound is >= the tight LMI bound (both are
-//! verified feasible points of the same D-G problem) up to 2 %: the LMI iteration itself
-//! stalls above the fast bound at some points (measured: 1.0 % on random system 1 at 0.79
-//! rad/s, 9.2e-4 at 0.24 rad/s, with rel_tol 1e-7),
-//! and at the global peak it is within 2 % of it. At the secondary peaks (local maxima of the
-//! LMI bound) the excess is measured and printed, not asserted: on the default loop at 5000
-//! degF a secondary peak near 0.35 rad/s (LMI 0.722, global peak 5.61) has a fast value 3.2 %
-//! above (issue 17: not met there). The screened sweep's peak is an LMI value and lies
-//! above every point's fast bound.
+//! At every frequency, each fast value is re-verified at its own scalings (`verify_upper`).
+//! Both bounds are verified feasible points of the same D-G problem, so neither may be
+//! below the D-G optimum; where the fast bound is below the tight LMI bound (rel_tol 1e-7),
+//! the LMI iteration stalled above the optimum (measured: up to 3.6 % on random system 3 at
+//! 8.5 rad/s, where the checked lower bound is 3.1 % below the fast value); those points are
+//! counted and printed. At the global peak the fast bound is within 2 % of the LMI bound
+//! (asserted); at the secondary peaks (local maxima of the LMI bound) the excess is printed.
+//! The screened sweep's peak is an LMI value and lies above every point's bound.
 //!
 //! Uses `$HYPERLPV_CONTROLLER` (CI sets it to the synthesized controller), else
 //! `target/controller.json`.
 
 use hyperlpv::analysis::{
-    log_grid, mu_sweep_screened_ss, mu_upper, Block, BlockStructure, MuUpperOptions, ScreenedSweep,
-    ScreenedSweepOptions,
+    log_grid, mu_sweep_screened_ss, mu_upper, verify_upper, Block, BlockStructure, MuUpperOptions,
+    ScreenedSweep, ScreenedSweepOptions,
 };
 use hyperlpv::controller::ControllerFile;
 use hyperlpv::lti::StateSpace;
@@ -50,15 +49,25 @@ fn check(
 ) -> f64 {
     let pts = &sw.sweep.points;
     let mut lmi = Vec::with_capacity(pts.len());
+    let mut stalled = 0;
+    let mut below: f64 = 0.0;
     for (i, p) in pts.iter().enumerate() {
         let m = sys.freq_response(p.w).unwrap();
         let l = mu_upper(s, &m, &tight()).unwrap().beta;
         let f = sw.fast_upper[i];
+        // Every fast value is re-checked at its own scalings. Both bounds are verified
+        // feasible points of the same D-G problem; where the fast one is more than 2 % below
+        // the LMI one, the LMI iteration stalled above the optimum (counted, printed).
+        let (d, g) = &sw.fast_scalings[i];
         assert!(
-            f >= l * (1.0 - 2e-2),
-            "{name}, w = {}: fast {f} below the LMI bound {l}",
+            verify_upper(s, &m, f, d, g).unwrap().passes(),
+            "{name}, w = {}: the fast bound {f} fails verification at its scalings",
             p.w
         );
+        if f < l * (1.0 - 2e-2) {
+            stalled += 1;
+        }
+        below = below.min(f / l - 1.0);
         lmi.push(l);
     }
     // Local maxima of the LMI bound over the evaluated points (the peaks).
@@ -106,7 +115,8 @@ fn check(
     );
     eprintln!(
         "{name}: {} points, {} LMI points, peak {:.5} (fast {:.5}), fast/LMI excess at the \
-         global peak {rg:.2e}, worst at the {peaks} local peaks {worst:.2e}",
+         global peak {rg:.2e}, worst at the {peaks} local peaks {worst:.2e}, {stalled} points \
+         with the LMI more than 2 % above the fast bound (fast/LMI - 1 down to {below:.2e})",
         pts.len(),
         sw.lmi_upper.iter().filter(|l| l.is_some()).count(),
         sw.sweep.upper_peak.1,
@@ -155,18 +165,11 @@ fn random_system(seed: u64) -> StateSpace {
 }
 
 /// Random systems: the screened sweep's soundness (peak = LMI value above every point's
-/// bound, equal to the tight LMI peak) and fast >= LMI are asserted; the fast bound's
-/// tightness is only printed here (see the ignored strict test).
+/// bound, equal to the tight LMI peak), every fast value re-verified, and the fast bound
+/// within 2 % of the tight LMI bound at the global peak (issue 17 item 2; it failed before
+/// the trust region of `src/analysis/fast.rs`: random system 3, fast 22.9 vs LMI 15.96 at
+/// 0.94 rad/s).
 #[test]
-fn random_systems_screened_sweep_is_sound() {
-    random_systems(false);
-}
-
-/// The 2 % criterion at the global peak on random systems: NOT met (measured on random
-/// system 3: fast 22.9 vs LMI 15.96 at 0.94 rad/s; the screened peak is still the LMI value).
-#[test]
-#[ignore = "known failure (issue 17 item 2): the fast bound is far above the LMI bound at some \
-            peaks of random systems"]
 fn random_systems_fast_bound_within_2_percent_at_the_peak() {
     random_systems(true);
 }

@@ -73,6 +73,12 @@ const TAU_FIRST: f64 = 1e-2;
 const TAU_FACTOR: f64 = 0.3;
 const TAU_FLOOR: f64 = 1e-4;
 
+/// The trust region of one stage ([`Hat::trust`]): without it the descent followed a
+/// direction where `D~` becomes singular far enough for rounding to fake a lower
+/// `lambda_max` (random system 3 of tests/mu_fast.rs: `|x| = 2e5`, the point then rejected
+/// in the original coordinates, every stage repeating it).
+const TRUST: f64 = 1e2;
+
 /// The problem in rescaled coordinates around one point.
 struct Hat<'a> {
     s: &'a BlockStructure,
@@ -81,6 +87,10 @@ struct Hat<'a> {
     free: Vec<usize>,
     mh: CMatrix,
     g0: CMatrix,
+    /// Trust region of one stage: every block of `D~` has its eigenvalues in
+    /// `[1 / trust, trust]` and every block of `G~ - G~_0` its eigenvalues in
+    /// `[-trust, trust]` (module docs, step 2).
+    trust: f64,
 }
 
 impl Hat<'_> {
@@ -102,9 +112,33 @@ impl Hat<'_> {
         (d, g)
     }
 
-    /// `(f_t, grad f_t, lambda_max)` at `x`; `None` where `D~` is not positive definite.
+    /// Whether `(D~, G~)` lies in the stage's trust region (block by block; the blocks are
+    /// small, so their eigenvalues are cheap).
+    fn in_trust(&self, d: &CMatrix, g: &CMatrix) -> bool {
+        let r = self.trust;
+        self.s.blocks().iter().enumerate().all(|(j, b)| {
+            let o = self.s.padded_offset(j);
+            let m = b.padded();
+            let dj = d.view((o, o), (m, m)).into_owned();
+            let ed = dj.symmetric_eigen().eigenvalues;
+            let d_ok = ed.iter().all(|&e| e >= 1.0 / r && e <= r);
+            d_ok && (!b.is_real() || {
+                let gj = (g.view((o, o), (m, m)) - self.g0.view((o, o), (m, m))).into_owned();
+                gj.symmetric_eigen()
+                    .eigenvalues
+                    .iter()
+                    .all(|e| e.abs() <= r)
+            })
+        })
+    }
+
+    /// `(f_t, grad f_t, lambda_max)` at `x`; `None` where `D~` is not positive definite or
+    /// `(D~, G~)` is outside the trust region.
     fn eval(&self, x: &DVector<f64>, tau: f64) -> Option<(f64, DVector<f64>, f64)> {
         let (d, g) = self.point(x);
+        if !self.in_trust(&d, &g) {
+            return None;
+        }
         let a = a_of(&self.mh, &d, &g);
         let a = (&a + a.adjoint()) * c(0.5, 0.0);
         let ch = nalgebra::Cholesky::new(d)?;
@@ -415,6 +449,7 @@ pub fn mu_upper_fast(
         let mut converged = true;
         if !done(lam.max(0.0).sqrt()) && !free.is_empty() {
             let mut tau = TAU_FIRST / TAU_FACTOR;
+            let mut trust = TRUST;
             for _ in 0..opts.max_stages {
                 tau = (tau * TAU_FACTOR).max(TAU_FLOOR);
                 if lam <= 0.0 {
@@ -434,6 +469,7 @@ pub fn mu_upper_fast(
                     free: free.clone(),
                     mh,
                     g0,
+                    trust,
                 };
                 let (x, lam_hat, ok) = bfgs(&hat, tau, opts, &mut evals);
                 if !lam_hat.is_finite() {
@@ -454,7 +490,14 @@ pub fn mu_upper_fast(
                     Some(l) if l <= lam => {
                         (lam, d, g) = (l, dn, gn);
                     }
-                    _ => {}
+                    _ => {
+                        // The stage's point is worse in the original coordinates (rounding
+                        // in a badly conditioned D~): retry with a smaller trust region.
+                        trust = trust.sqrt();
+                        if trust < 1.5 {
+                            break;
+                        }
+                    }
                 }
                 converged = false;
                 if done(lam.max(0.0).sqrt()) {

@@ -288,6 +288,9 @@ pub struct ScreenedSweep {
     pub sweep: MuSweep,
     /// The fast (screening) bound at each point, aligned with `sweep.points`.
     pub fast_upper: Vec<f64>,
+    /// The scalings `(D, G)` (padded coordinates) that verify each fast bound, aligned with
+    /// `sweep.points`, so a caller can re-check any of them ([`super::verify_upper`]).
+    pub fast_scalings: Vec<(CMatrix, CMatrix)>,
     /// The LMI bound at the points where it ran, aligned with `sweep.points`.
     pub lmi_upper: Vec<Option<f64>>,
     /// `(w, value)` of the largest fast bound.
@@ -431,7 +434,7 @@ pub fn mu_sweep_screened<F: FnMut(f64) -> Result<CMatrix>>(
         runs += 1;
         lmi[k] = Some(u);
     };
-    let mut rows: Vec<(MuPoint, f64, Option<f64>)> = (0..np)
+    let mut rows: Vec<(MuPoint, f64, Option<f64>, (CMatrix, CMatrix))> = (0..np)
         .map(|i| {
             let (u, lm) = match &lmi[i] {
                 Some(u) => (u, Some(u.beta)),
@@ -448,6 +451,7 @@ pub fn mu_sweep_screened<F: FnMut(f64) -> Result<CMatrix>>(
                 },
                 fast[i].beta,
                 lm,
+                (fast[i].d.clone(), fast[i].g.clone()),
             )
         })
         .collect();
@@ -455,6 +459,7 @@ pub fn mu_sweep_screened<F: FnMut(f64) -> Result<CMatrix>>(
     let pts: Vec<MuPoint> = rows.iter().map(|r| r.0.clone()).collect();
     let fast_upper: Vec<f64> = rows.iter().map(|r| r.1).collect();
     let lmi_upper: Vec<Option<f64>> = rows.iter().map(|r| r.2).collect();
+    let fast_scalings: Vec<(CMatrix, CMatrix)> = rows.into_iter().map(|r| r.3).collect();
     let ku = argmax(pts.iter().map(|p| p.upper));
     let kl = argmax(pts.iter().map(|p| p.lower));
     let kf = argmax(fast_upper.iter().copied());
@@ -468,6 +473,7 @@ pub fn mu_sweep_screened<F: FnMut(f64) -> Result<CMatrix>>(
             sdp_solves: solves,
         },
         fast_upper,
+        fast_scalings,
         lmi_upper,
         peak_is_lmi,
     })
