@@ -53,6 +53,10 @@ pub struct FastMuOptions {
     /// Stop when the verified `beta` is within this relative distance of a checked lower
     /// bound (as in [`super::MuUpperOptions::gap_tol`]).
     pub gap_tol: f64,
+    /// Evaluations of `lambda` in the golden-section search of each balanced-form G start
+    /// (module docs; 0: no such start). Fewer in the screening pass of a sweep, where they
+    /// took 40 % of the time.
+    pub skew_evals: usize,
 }
 
 impl Default for FastMuOptions {
@@ -63,6 +67,7 @@ impl Default for FastMuOptions {
             max_stages: 20,
             stage_tol: 1e-5,
             gap_tol: 1e-4,
+            skew_evals: 20,
         }
     }
 }
@@ -320,14 +325,15 @@ fn skew_start(
 }
 
 /// The best balanced-form G start over `beta` (golden section on `log beta` in
-/// `[beta_hi / 100, beta_hi]`, 20 evaluations of `lambda`).
+/// `[beta_hi / 100, beta_hi]`, `evals` evaluations of `lambda`; none if `evals < 2`).
 fn best_skew_start(
     s: &BlockStructure,
     mp: &CMatrix,
     d_bal: &CMatrix,
     beta_hi: f64,
+    evals: usize,
 ) -> Option<(f64, CMatrix, CMatrix)> {
-    if !s.has_real() || beta_hi.is_nan() || beta_hi <= 0.0 {
+    if evals < 2 || !s.has_real() || beta_hi.is_nan() || beta_hi <= 0.0 {
         return None;
     }
     let (sq, sqi) = block_sqrt(s, d_bal)?;
@@ -341,7 +347,7 @@ fn best_skew_start(
     let mut x1 = b - gr * (b - a);
     let mut x2 = a + gr * (b - a);
     let (mut f1, mut f2) = (eval(x1), eval(x2));
-    for _ in 0..18 {
+    for _ in 2..evals {
         if f1 <= f2 {
             b = x2;
             x2 = x1;
@@ -415,10 +421,10 @@ pub fn mu_upper_fast(
     let (mut lam, mut d, mut g) =
         cur.unwrap_or_else(|| (os_beta * os_beta, d_os.clone(), zero.clone()));
     // The balanced-form G start: from the Osborne D and from the best start so far.
-    let skew_os = best_skew_start(s, &mp, &d_os, lam.max(0.0).sqrt());
+    let skew_os = best_skew_start(s, &mp, &d_os, lam.max(0.0).sqrt(), opts.skew_evals);
     for sk in [
         skew_os.clone(),
-        best_skew_start(s, &mp, &d, lam.max(0.0).sqrt()),
+        best_skew_start(s, &mp, &d, lam.max(0.0).sqrt(), opts.skew_evals),
     ]
     .into_iter()
     .flatten()

@@ -42,6 +42,9 @@ pub struct MuLowerOptions {
     pub seed: u64,
     /// Relative tolerance of the check `sigma_min(I - Delta M) <= tol (1 + ||Delta|| ||M||)`.
     pub check_tol: f64,
+    /// Run the real-parameter search (sign patterns and a grid over each real scalar) after
+    /// the power iterations; off in the screening pass of [`super::mu_sweep_screened`].
+    pub real_search: bool,
 }
 
 impl Default for MuLowerOptions {
@@ -51,6 +54,7 @@ impl Default for MuLowerOptions {
             restarts: 2,
             seed: 1,
             check_tol: 1e-9,
+            real_search: true,
         }
     }
 }
@@ -422,7 +426,7 @@ pub fn mu_lower(
     let real_idx: Vec<usize> = (0..s.blocks().len())
         .filter(|&j| s.blocks()[j].is_real())
         .collect();
-    if !real_idx.is_empty() && real_idx.len() <= 3 && best.value > 0.0 {
+    if opts.real_search && !real_idx.is_empty() && real_idx.len() <= 3 && best.value > 0.0 {
         let dp = s.pad_delta(&best.delta);
         let base = &dp * c(1.0 / q_norm(s, &dp), 0.0);
         let vecs = best

@@ -264,6 +264,13 @@ pub struct ScreenedSweepOptions {
     pub refine_evals: usize,
     /// At most this many LMI solves per sweep (module docs of [`mu_sweep_screened`]).
     pub max_lmi_points: usize,
+    /// The fast bound of the screening pass (reduced effort, still verified).
+    pub screen_fast: FastMuOptions,
+    /// The lower bound of the screening pass (reduced effort, still checked).
+    pub screen_lower: MuLowerOptions,
+    /// Grid points whose screening upper bound is at least this fraction of the largest
+    /// screening lower bound get the full `fast` and `lower` effort (docs/analysis.md §7).
+    pub screen_fraction: f64,
 }
 
 impl Default for ScreenedSweepOptions {
@@ -276,6 +283,20 @@ impl Default for ScreenedSweepOptions {
             refine: base.refine,
             refine_evals: base.refine_evals,
             max_lmi_points: 8,
+            screen_fast: FastMuOptions {
+                max_stages: 1,
+                max_iter: 10,
+                rel_tol: 1e-6,
+                skew_evals: 6,
+                ..FastMuOptions::default()
+            },
+            screen_lower: MuLowerOptions {
+                restarts: 0,
+                max_iter: 10,
+                real_search: false,
+                ..base.lower
+            },
+            screen_fraction: 0.5,
         }
     }
 }
@@ -302,8 +323,11 @@ pub struct ScreenedSweep {
 }
 
 /// Sweep with the fast bound ([`super::fast`]) at every frequency and the LMI D-G bound
-/// ([`super::mu`]) only where it matters (docs/analysis.md §7): after the grid and the
-/// refinement, the LMI runs at the point with the largest current bound (LMI value where it
+/// ([`super::mu`]) only where it matters (docs/analysis.md §7). The grid is swept twice: a
+/// screening pass at reduced effort (`screen_fast`, `screen_lower`), then the full effort at
+/// the points whose screening bound is at least `screen_fraction` times the largest checked
+/// lower bound (elsewhere the screening values stay: verified, possibly looser, and far below
+/// the peak). After the grid and the refinement (full effort), the LMI runs at the point with the largest current bound (LMI value where it
 /// ran, fast value elsewhere) until that point is an LMI one. Since both bounds are verified
 /// at each point, the peak is the largest verified bound over all evaluated frequencies, and
 /// it is an LMI value: every point without an LMI solve has a fast bound below it.
@@ -319,24 +343,24 @@ pub fn mu_sweep_screened<F: FnMut(f64) -> Result<CMatrix>>(
     let mut fast: Vec<MuUpper> = Vec::new();
     let mut lows: Vec<Option<MuLower>> = Vec::new();
     let mut ws: Vec<f64> = Vec::new();
-    let mut eval = |w: f64,
-                    warm_u: Option<&MuUpper>,
-                    warm_l: Option<&MuLower>,
-                    notes: &mut Vec<String>|
-     -> Result<(CMatrix, MuUpper, MuLower)> {
-        let m = f(w)?;
-        let l = mu_lower(s, &m, warm_l, &opts.lower)?;
-        let u = mu_upper_fast(s, &m, warm_u, Some(l.value), &opts.fast)?;
-        for n in &u.notes {
-            notes.push(format!("w = {w:.6e} rad/s (fast bound): {n}"));
-        }
-        Ok((m, u, l))
+    let full = Effort {
+        lower: &opts.lower,
+        fast: &opts.fast,
+    };
+    // Pass 1, the screening: every grid point at the reduced effort (both bounds still
+    // verified / checked).
+    let screen = Effort {
+        lower: &opts.screen_lower,
+        fast: &opts.screen_fast,
     };
     for &w in grid {
-        let (m, u, l) = eval(
+        let m = f(w)?;
+        let (u, l) = bounds_at(
+            s,
+            &m,
             w,
-            fast.last(),
-            lows.last().and_then(|l| l.as_ref()),
+            (fast.last(), lows.last().and_then(|l| l.as_ref())),
+            &screen,
             &mut notes,
         )?;
         ms.push(m);
@@ -344,6 +368,41 @@ pub fn mu_sweep_screened<F: FnMut(f64) -> Result<CMatrix>>(
         lows.push(Some(l));
         ws.push(w);
     }
+    // Pass 2: the full effort where the screening bound is not far below the largest checked
+    // lower bound (a point whose verified upper bound is below `screen_fraction` times a
+    // lower bound of mu elsewhere is far from the peak). Each bound keeps the better value.
+    let lmax = lows
+        .iter()
+        .map(|l| l.as_ref().map_or(0.0, |l| l.value))
+        .fold(0.0, f64::max);
+    for i in 0..ms.len() {
+        if fast[i].beta < opts.screen_fraction * lmax {
+            continue;
+        }
+        let (u, l) = bounds_at(
+            s,
+            &ms[i],
+            ws[i],
+            (Some(&fast[i]), lows[i].as_ref()),
+            &full,
+            &mut notes,
+        )?;
+        if u.beta < fast[i].beta {
+            fast[i] = u;
+        }
+        if lows[i].as_ref().is_none_or(|x| l.value > x.value) {
+            lows[i] = Some(l);
+        }
+    }
+    let mut eval = |w: f64,
+                    warm_u: Option<&MuUpper>,
+                    warm_l: Option<&MuLower>,
+                    notes: &mut Vec<String>|
+     -> Result<(CMatrix, MuUpper, MuLower)> {
+        let m = f(w)?;
+        let (u, l) = bounds_at(s, &m, w, (warm_u, warm_l), &full, notes)?;
+        Ok((m, u, l))
+    };
     let ng = grid.len();
     if opts.refine && ng >= 3 && grid[0] > 0.0 {
         // Upper peak: golden section on log w of the fast bound over the neighbours' bracket.
@@ -477,6 +536,30 @@ pub fn mu_sweep_screened<F: FnMut(f64) -> Result<CMatrix>>(
         lmi_upper,
         peak_is_lmi,
     })
+}
+
+/// The options of one evaluation of [`mu_sweep_screened`] (screening or full effort).
+struct Effort<'a> {
+    lower: &'a MuLowerOptions,
+    fast: &'a FastMuOptions,
+}
+
+/// The lower bound, then the fast upper bound (ended early near the lower bound) at one
+/// frequency `w`; `warm`: previous results (upper, lower).
+fn bounds_at(
+    s: &BlockStructure,
+    m: &CMatrix,
+    w: f64,
+    warm: (Option<&MuUpper>, Option<&MuLower>),
+    effort: &Effort,
+    notes: &mut Vec<String>,
+) -> Result<(MuUpper, MuLower)> {
+    let l = mu_lower(s, m, warm.1, effort.lower)?;
+    let u = mu_upper_fast(s, m, warm.0, Some(l.value), effort.fast)?;
+    for n in &u.notes {
+        notes.push(format!("w = {w:.6e} rad/s (fast bound): {n}"));
+    }
+    Ok((u, l))
 }
 
 /// [`mu_sweep_screened`] on the frequency response of a state-space system.
