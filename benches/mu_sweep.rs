@@ -6,8 +6,10 @@
 //! The same measurements are then made on the real closed loop of the default design at
 //! T = 0 and T = 5000 degF (structure of docs/analysis.md §2; M is 7 x 8 there too).
 //!
-//! Run: `OPENBLAS_NUM_THREADS=1 cargo bench --bench mu_sweep [-- loop]` (`loop`: the real
-//! loop only). It prints the sweep times (the two temperatures one after the other, and in
+//! Run: `OPENBLAS_NUM_THREADS=1 cargo bench --bench mu_sweep [-- loop|analyze]` (`loop`: the
+//! real loop only; `analyze`: only the first measurement, the exact `hyperlpv analyze
+//! --temperatures 0,5000 --frequencies 200` library path against the same call with the LMI
+//! bound at every frequency). It prints the sweep times (the two temperatures one after the other, and in
 //! two threads), and writes `target/mu_baseline_input.json` and
 //! `target/mu_loop_baseline_input.json` (10 frequencies each: M and the upper bounds) for
 //! `benches/mu_baseline.py PATH`, which recomputes the same bound with cvxpy.
@@ -19,13 +21,13 @@
 use std::time::Instant;
 
 use hyperlpv::analysis::{
-    default_grid, mu_sweep_screened_ss, mu_sweep_ss, mu_upper, Block, BlockStructure, MuSweep,
-    MuSweepOptions, MuUpperOptions, ScreenedSweep, ScreenedSweepOptions,
+    default_grid, log_grid, mu_sweep_screened_ss, mu_sweep_ss, mu_upper, Block, BlockStructure,
+    MuSweep, MuSweepOptions, MuUpperOptions, ScreenedSweep, ScreenedSweepOptions,
 };
 use hyperlpv::controller::ControllerFile;
 use hyperlpv::design::{load_setup, run_design};
 use hyperlpv::lti::StateSpace;
-use hyperlpv::study::ScheduledLoop;
+use hyperlpv::study::{analyze, AnalyzeOptions, ScheduledLoop};
 use nalgebra::DMatrix;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -100,7 +102,7 @@ fn report(name: &str, s: &MuSweep) {
 /// The closed loop of the default design at T = 0 and T = 5000 degF, from the controller
 /// file named by `HYPERLPV_CONTROLLER` (or `target/controller.json`), synthesized here when
 /// neither exists.
-fn real_loop() -> (BlockStructure, [StateSpace; 2]) {
+fn real_loop() -> (ScheduledLoop, BlockStructure, [StateSpace; 2]) {
     let path = std::env::var("HYPERLPV_CONTROLLER").map_or_else(
         |_| std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("target/controller.json"),
         std::path::PathBuf::from,
@@ -117,7 +119,7 @@ fn real_loop() -> (BlockStructure, [StateSpace; 2]) {
     let s = sl.rp_structure().expect("structure");
     let cold = sl.closed_loop_at(&[0.0]).expect("closed loop");
     let hot = sl.closed_loop_at(&[5000.0]).expect("closed loop");
-    (s, [cold, hot])
+    (sl, s, [cold, hot])
 }
 
 /// Time the sweeps of two systems (sequential, one thread each, upper bound only), compare the
@@ -281,10 +283,49 @@ fn bench_pair(title: &str, s: &BlockStructure, systems: &[StateSpace; 2], json_n
     println!("wrote {}", path.display());
 }
 
+/// The exact library path of `hyperlpv analyze --temperatures 0,5000 --frequencies 200`
+/// (`study::analyze`: the sweeps in parallel, one thread per core, plus the frozen norms and
+/// modes) on the default route (fast bound everywhere, LMI at the peaks) against the same
+/// call with the LMI bound at every frequency (`screened: None`), in the same run.
+fn bench_analyze(sl: &ScheduledLoop) {
+    let base = AnalyzeOptions {
+        temperatures: vec![0.0, 5000.0],
+        grid: log_grid(1e-2, 1e3, 200).expect("grid"),
+        ..AnalyzeOptions::default()
+    };
+    let lmi_everywhere = AnalyzeOptions {
+        screened: None,
+        ..base.clone()
+    };
+    println!("analyze path (study::analyze), T = 0, 5000 degF, 200 frequencies:");
+    let time = |o: &AnalyzeOptions| {
+        let t0 = Instant::now();
+        let a = analyze(sl, o, |_, _, _| {}).expect("analyze");
+        (t0.elapsed().as_secs_f64(), a)
+    };
+    let (t_scr, a_scr) = time(&base);
+    let (t_lmi, a_lmi) = time(&lmi_everywhere);
+    println!(
+        "  default route (screened): {t_scr:.3} s, peaks {:?} (LMI values: {:?})",
+        a_scr.mu_upper_peak, a_scr.mu_upper_peak_is_lmi
+    );
+    println!(
+        "  LMI bound at every frequency: {t_lmi:.3} s, peaks {:?}",
+        a_lmi.mu_upper_peak
+    );
+    println!("  ratio LMI-everywhere / default: {:.2}x", t_lmi / t_scr);
+}
+
 fn main() {
     // SAFETY: set before any solver call, single-threaded at this point.
     unsafe { std::env::set_var("OPENBLAS_NUM_THREADS", "1") };
     let only_loop = std::env::args().any(|a| a == "loop");
+    let only_analyze = std::env::args().any(|a| a == "analyze");
+    let (sl, s, loops) = real_loop();
+    bench_analyze(&sl);
+    if only_analyze {
+        return;
+    }
     if !only_loop {
         bench_pair(
             "mu sweep benchmark: random system, M 7x8, structure {real I2, real I2, complex 1x1, full 2x3}",
@@ -293,7 +334,6 @@ fn main() {
             "mu_baseline_input.json",
         );
     }
-    let (s, loops) = real_loop();
     bench_pair(
         "mu sweep benchmark: the default design's closed loop at T = 0 and T = 5000 degF",
         &s,

@@ -493,7 +493,7 @@ pub fn mu_sweep_screened<F: FnMut(f64) -> Result<CMatrix>>(
         runs += 1;
         lmi[k] = Some(u);
     };
-    let mut rows: Vec<(MuPoint, f64, Option<f64>, (CMatrix, CMatrix))> = (0..np)
+    let mut rows: Vec<ScreenedRow> = (0..np)
         .map(|i| {
             let (u, lm) = match &lmi[i] {
                 Some(u) => (u, Some(u.beta)),
@@ -537,6 +537,10 @@ pub fn mu_sweep_screened<F: FnMut(f64) -> Result<CMatrix>>(
         peak_is_lmi,
     })
 }
+
+/// One point of a screened sweep before sorting: the point, its fast bound, its LMI bound
+/// (where it ran) and the fast bound's scalings `(D, G)`.
+type ScreenedRow = (MuPoint, f64, Option<f64>, (CMatrix, CMatrix));
 
 /// The options of one evaluation of [`mu_sweep_screened`] (screening or full effort).
 struct Effort<'a> {
