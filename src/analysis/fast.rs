@@ -19,7 +19,9 @@
 //!    `v_i = L^-* u_i`, `d lambda_i = v_i* (dA^ - lambda_i dD~) v_i`. The smoothing
 //!    `t = tau lambda_max` is lowered over three stages (`tau` = 1e-2, 1e-3, 1e-4; each stage
 //!    recenters the coordinates), because `lambda_max` is not differentiable where
-//!    eigenvalues coalesce, which is where its minimum usually is;
+//!    eigenvalues coalesce, which is where its minimum usually is. Each stage stays in a
+//!    trust region ([`TRUST`]: the blocks of `D~` well conditioned, `G~` near its start), so
+//!    rounding in a near-singular `D~` cannot fake a descent (docs/analysis.md §7);
 //! 3. verify the final `(D, G)` exactly like the LMI route (`D > 0`,
 //!    `A(D, G) - beta^2 D < 0` against the rounding allowances of docs/synthesis.md §7.1).
 //!
