@@ -20,7 +20,7 @@
 //!    `t = tau lambda_max` is lowered over three stages (`tau` = 1e-2, 1e-3, 1e-4; each stage
 //!    recenters the coordinates), because `lambda_max` is not differentiable where
 //!    eigenvalues coalesce, which is where its minimum usually is. Each stage stays in a
-//!    trust region ([`TRUST`]: the blocks of `D~` well conditioned, `G~` near its start), so
+//!    trust region (`TRUST`: the blocks of `D~` well conditioned, `G~` near its start), so
 //!    rounding in a near-singular `D~` cannot fake a descent (docs/analysis.md §7);
 //! 3. verify the final `(D, G)` exactly like the LMI route (`D > 0`,
 //!    `A(D, G) - beta^2 D < 0` against the rounding allowances of docs/synthesis.md §7.1).
