@@ -19,7 +19,9 @@
 //!    `v_i = L^-* u_i`, `d lambda_i = v_i* (dA^ - lambda_i dD~) v_i`. The smoothing
 //!    `t = tau lambda_max` is lowered over three stages (`tau` = 1e-2, 1e-3, 1e-4; each stage
 //!    recenters the coordinates), because `lambda_max` is not differentiable where
-//!    eigenvalues coalesce, which is where its minimum usually is;
+//!    eigenvalues coalesce, which is where its minimum usually is. Each stage stays in a
+//!    trust region (`TRUST`: the blocks of `D~` well conditioned, `G~` near its start), so
+//!    rounding in a near-singular `D~` cannot fake a descent (docs/analysis.md §7);
 //! 3. verify the final `(D, G)` exactly like the LMI route (`D > 0`,
 //!    `A(D, G) - beta^2 D < 0` against the rounding allowances of docs/synthesis.md §7.1).
 //!
@@ -53,6 +55,10 @@ pub struct FastMuOptions {
     /// Stop when the verified `beta` is within this relative distance of a checked lower
     /// bound (as in [`super::MuUpperOptions::gap_tol`]).
     pub gap_tol: f64,
+    /// Evaluations of `lambda` in the golden-section search of each balanced-form G start
+    /// (module docs; 0: no such start). Fewer in the screening pass of a sweep, where they
+    /// took 40 % of the time.
+    pub skew_evals: usize,
 }
 
 impl Default for FastMuOptions {
@@ -63,6 +69,7 @@ impl Default for FastMuOptions {
             max_stages: 20,
             stage_tol: 1e-5,
             gap_tol: 1e-4,
+            skew_evals: 20,
         }
     }
 }
@@ -73,6 +80,12 @@ const TAU_FIRST: f64 = 1e-2;
 const TAU_FACTOR: f64 = 0.3;
 const TAU_FLOOR: f64 = 1e-4;
 
+/// The trust region of one stage ([`Hat::trust`]): without it the descent followed a
+/// direction where `D~` becomes singular far enough for rounding to fake a lower
+/// `lambda_max` (random system 3 of tests/mu_fast.rs: `|x| = 2e5`, the point then rejected
+/// in the original coordinates, every stage repeating it).
+const TRUST: f64 = 1e2;
+
 /// The problem in rescaled coordinates around one point.
 struct Hat<'a> {
     s: &'a BlockStructure,
@@ -81,6 +94,10 @@ struct Hat<'a> {
     free: Vec<usize>,
     mh: CMatrix,
     g0: CMatrix,
+    /// Trust region of one stage: every block of `D~` has its eigenvalues in
+    /// `[1 / trust, trust]` and every block of `G~ - G~_0` its eigenvalues in
+    /// `[-trust, trust]` (module docs, step 2).
+    trust: f64,
 }
 
 impl Hat<'_> {
@@ -102,9 +119,33 @@ impl Hat<'_> {
         (d, g)
     }
 
-    /// `(f_t, grad f_t, lambda_max)` at `x`; `None` where `D~` is not positive definite.
+    /// Whether `(D~, G~)` lies in the stage's trust region (block by block; the blocks are
+    /// small, so their eigenvalues are cheap).
+    fn in_trust(&self, d: &CMatrix, g: &CMatrix) -> bool {
+        let r = self.trust;
+        self.s.blocks().iter().enumerate().all(|(j, b)| {
+            let o = self.s.padded_offset(j);
+            let m = b.padded();
+            let dj = d.view((o, o), (m, m)).into_owned();
+            let ed = dj.symmetric_eigen().eigenvalues;
+            let d_ok = ed.iter().all(|&e| e >= 1.0 / r && e <= r);
+            d_ok && (!b.is_real() || {
+                let gj = (g.view((o, o), (m, m)) - self.g0.view((o, o), (m, m))).into_owned();
+                gj.symmetric_eigen()
+                    .eigenvalues
+                    .iter()
+                    .all(|e| e.abs() <= r)
+            })
+        })
+    }
+
+    /// `(f_t, grad f_t, lambda_max)` at `x`; `None` where `D~` is not positive definite or
+    /// `(D~, G~)` is outside the trust region.
     fn eval(&self, x: &DVector<f64>, tau: f64) -> Option<(f64, DVector<f64>, f64)> {
         let (d, g) = self.point(x);
+        if !self.in_trust(&d, &g) {
+            return None;
+        }
         let a = a_of(&self.mh, &d, &g);
         let a = (&a + a.adjoint()) * c(0.5, 0.0);
         let ch = nalgebra::Cholesky::new(d)?;
@@ -286,14 +327,15 @@ fn skew_start(
 }
 
 /// The best balanced-form G start over `beta` (golden section on `log beta` in
-/// `[beta_hi / 100, beta_hi]`, 20 evaluations of `lambda`).
+/// `[beta_hi / 100, beta_hi]`, `evals` evaluations of `lambda`; none if `evals < 2`).
 fn best_skew_start(
     s: &BlockStructure,
     mp: &CMatrix,
     d_bal: &CMatrix,
     beta_hi: f64,
+    evals: usize,
 ) -> Option<(f64, CMatrix, CMatrix)> {
-    if !s.has_real() || beta_hi.is_nan() || beta_hi <= 0.0 {
+    if evals < 2 || !s.has_real() || beta_hi.is_nan() || beta_hi <= 0.0 {
         return None;
     }
     let (sq, sqi) = block_sqrt(s, d_bal)?;
@@ -307,7 +349,7 @@ fn best_skew_start(
     let mut x1 = b - gr * (b - a);
     let mut x2 = a + gr * (b - a);
     let (mut f1, mut f2) = (eval(x1), eval(x2));
-    for _ in 0..18 {
+    for _ in 2..evals {
         if f1 <= f2 {
             b = x2;
             x2 = x1;
@@ -381,10 +423,10 @@ pub fn mu_upper_fast(
     let (mut lam, mut d, mut g) =
         cur.unwrap_or_else(|| (os_beta * os_beta, d_os.clone(), zero.clone()));
     // The balanced-form G start: from the Osborne D and from the best start so far.
-    let skew_os = best_skew_start(s, &mp, &d_os, lam.max(0.0).sqrt());
+    let skew_os = best_skew_start(s, &mp, &d_os, lam.max(0.0).sqrt(), opts.skew_evals);
     for sk in [
         skew_os.clone(),
-        best_skew_start(s, &mp, &d, lam.max(0.0).sqrt()),
+        best_skew_start(s, &mp, &d, lam.max(0.0).sqrt(), opts.skew_evals),
     ]
     .into_iter()
     .flatten()
@@ -415,6 +457,7 @@ pub fn mu_upper_fast(
         let mut converged = true;
         if !done(lam.max(0.0).sqrt()) && !free.is_empty() {
             let mut tau = TAU_FIRST / TAU_FACTOR;
+            let mut trust = TRUST;
             for _ in 0..opts.max_stages {
                 tau = (tau * TAU_FACTOR).max(TAU_FLOOR);
                 if lam <= 0.0 {
@@ -434,6 +477,7 @@ pub fn mu_upper_fast(
                     free: free.clone(),
                     mh,
                     g0,
+                    trust,
                 };
                 let (x, lam_hat, ok) = bfgs(&hat, tau, opts, &mut evals);
                 if !lam_hat.is_finite() {
@@ -454,7 +498,14 @@ pub fn mu_upper_fast(
                     Some(l) if l <= lam => {
                         (lam, d, g) = (l, dn, gn);
                     }
-                    _ => {}
+                    _ => {
+                        // The stage's point is worse in the original coordinates (rounding
+                        // in a badly conditioned D~): retry with a smaller trust region.
+                        trust = trust.sqrt();
+                        if trust < 1.5 {
+                            break;
+                        }
+                    }
                 }
                 converged = false;
                 if done(lam.max(0.0).sqrt()) {
