@@ -196,9 +196,8 @@ fn log_norm(z: &DMatrix<f64>) -> f64 {
 
 /// `out = sum_i l[i] E_i v`, the interpolated step map applied to `v = [x; w]`
 /// (docs/simulation.md §5.1), in one pass over the columns with the K = p + 1 stencil
-/// matrices read side by side: each `out[r]` is loaded and stored once per column instead of
-/// once per matrix and column, and the fixed K lets the compiler unroll the sum and vectorize
-/// over r. On an x86-64 CPU with AVX2 and FMA (detected at run time, so the FMU still loads on
+/// matrices read side by side and the rows in register blocks (each sum is written once), the
+/// fixed K letting the compiler unroll the sum and vectorize over the rows. On an x86-64 CPU with AVX2 and FMA (detected at run time, so the FMU still loads on
 /// the SSE2 baseline) the same loop runs 4 lanes wide with fused multiply-adds
 /// ([`combine_portable`] otherwise). Equal to K `gemv`s up to the rounding of the additions
 /// (tested against that route); the result is still a pure function of (v, l, nodes) on a
@@ -247,8 +246,9 @@ unsafe fn combine_fma<const K: usize>(
 /// The loop of [`combine`]; `FUSED` uses `mul_add` (one rounding per term; only worth it
 /// where the CPU has FMA, else it would call the library `fma`). The rows go in blocks of 32,
 /// then one block of the rest's multiple of 4, then 2 and 1, each block's sums kept in
-/// registers over all columns and written once; within a row the terms are summed in the order j = 0, 1, ...,
-/// then i = 0, ..., K - 1, the order of the column-by-column loop this replaced.
+/// registers over all columns and written once; within a row the terms are summed in the
+/// order j = 0, 1, ..., then i = 0, ..., K - 1, the order of the column-by-column loop this
+/// replaced.
 #[inline(always)]
 fn combine_body<const K: usize, const FUSED: bool>(
     nodes: [&DMatrix<f64>; K],
