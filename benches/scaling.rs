@@ -23,6 +23,12 @@
 //! are +-2 (the sign alternates with the mode number), taken as F = S' = 2 (-1)^i. The
 //! generalized plant: w = [d, n] (force disturbance at the actuator, sensor noise), u the
 //! force, z = [S q, 0.1 u], y = S q + 0.01 n (D12, D21 of full rank). States: 2 n_m.
+//!
+//! The states are [q; q'] by default. With `HYPERLPV_SCALING_SCALED_STATES=1` the same plant
+//! runs in the coordinates [w_i q_i; q'] (a diagonal similarity, the same input-output map):
+//! in [q; q'] the synthesis's first SDP ends NumericalError from 6 modes on (stiffness up to
+//! w_6^2 = 1.1e5; the synthesis does not balance the plant's states itself yet), in the
+//! scaled coordinates it runs (issue 17, item 4; README, Benchmarks).
 
 use std::io::BufRead;
 use std::time::{Duration, Instant};
@@ -38,6 +44,8 @@ const W1_RAD_S: f64 = 17.6;
 const ZETA: f64 = 0.02;
 const TIME_LIMIT: Duration = Duration::from_secs(600);
 const RSS_LIMIT_KIB: u64 = 16 * 1024 * 1024;
+/// Set (to anything) to run the plants in frequency-scaled modal coordinates (module docs).
+const SCALED_STATES_ENV: &str = "HYPERLPV_SCALING_SCALED_STATES";
 
 /// The generated plant of the module docs: `modes` elastic modes, `params` parameters.
 fn plant(modes: usize, params: usize) -> GeneralizedPlant {
@@ -85,6 +93,22 @@ fn plant(modes: usize, params: usize) -> GeneralizedPlant {
             b1.view_mut((0, 0), (n, 1)).copy_from(&bu);
             let mut c1 = DMatrix::zeros(2, n);
             c1.view_mut((0, 0), (1, n)).copy_from(&cy);
+            // With SCALED_STATES_ENV set: the same plant in the coordinates x~ = [w q; q']
+            // (x = T x~, T = diag(1/w_i, 1)), so displacement and velocity states have the same
+            // size (module docs).
+            let (a, b1, bu, c1, cy) = if std::env::var_os(SCALED_STATES_ENV).is_some() {
+                let t: Vec<f64> = (0..n)
+                    .map(|i| if i < modes { 1.0 / w[i] } else { 1.0 })
+                    .collect();
+                let rows =
+                    |m: &DMatrix<f64>| DMatrix::from_fn(n, m.ncols(), |i, j| m[(i, j)] / t[i]);
+                let cols =
+                    |m: &DMatrix<f64>| DMatrix::from_fn(m.nrows(), n, |i, j| m[(i, j)] * t[j]);
+                let a = DMatrix::from_fn(n, n, |i, j| a[(i, j)] * t[j] / t[i]);
+                (a, rows(&b1), rows(&bu), cols(&c1), cols(&cy))
+            } else {
+                (a, b1, bu, c1, cy)
+            };
             FrozenPlant {
                 a,
                 b1,
