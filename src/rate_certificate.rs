@@ -319,8 +319,8 @@ impl RateBoundedCertificate {
         }
     }
 
-    /// The certificate's data without margins and without any check (for
-    /// [`Self::margins_unchecked`] on a point that may fail; [`Self::issue`] checks it).
+    /// The certificate's data without margins and without any check ([`Self::issue`] checks
+    /// it and stores the margins; [`Self::margins_unchecked`] probes a point that may fail).
     pub fn unissued(
         loop_name: &str,
         gamma: f64,
@@ -344,35 +344,16 @@ impl RateBoundedCertificate {
         }
     }
 
-    /// Check the coefficients on `systems` (the loop at each grid point `points`) and store the
-    /// margins; `Err` names the failed check, point and rate.
-    #[allow(clippy::too_many_arguments)]
-    pub fn issue(
-        loop_name: &str,
-        gamma: f64,
-        rate_bound: f64,
-        [center, half_width]: [f64; 2],
-        basis_powers: Vec<u32>,
-        p_coefficients: &[DMatrix<f64>],
-        variant: &str,
-        points: &[f64],
-        systems: &[StateSpace],
-    ) -> Result<Self> {
-        let mut c = Self::unissued(
-            loop_name,
-            gamma,
-            rate_bound,
-            [center, half_width],
-            basis_powers,
-            p_coefficients,
-            variant,
-        );
-        c.validate_header()?;
-        let pk = c.coefficients()?;
-        c.validate_systems(pk[0].nrows(), points, systems)?;
-        c.margins = c.compute(&pk, points, systems);
-        c.require_passes(&c.margins, points)?;
-        Ok(c)
+    /// Check this certificate's coefficients on `systems` (the loop at each grid point
+    /// `points`) and store the margins; `Err` names the failed check, point and rate. Called
+    /// on [`Self::unissued`]: `RateBoundedCertificate::unissued(..).issue(points, systems)`.
+    pub fn issue(mut self, points: &[f64], systems: &[StateSpace]) -> Result<Self> {
+        self.validate_header()?;
+        let pk = self.coefficients()?;
+        self.validate_systems(pk[0].nrows(), points, systems)?;
+        self.margins = self.compute(&pk, points, systems);
+        self.require_passes(&self.margins, points)?;
+        Ok(self)
     }
 
     /// Recompute every check from the stored `P_k` on `systems` (rebuilt by the reader from the

@@ -169,7 +169,7 @@ fn rate_file_from_common_p(rate: f64) -> (ControllerFile, ControllerFile) {
         .p_matrix()
         .unwrap();
     let n = p0.nrows();
-    let c = RateBoundedCertificate::issue(
+    let c = RateBoundedCertificate::unissued(
         &rate_loop_name("short_period", rate),
         q.gamma_certified().unwrap(),
         rate,
@@ -177,9 +177,8 @@ fn rate_file_from_common_p(rate: f64) -> (ControllerFile, ControllerFile) {
         vec![0, 1],
         &[p0, DMatrix::zeros(n, n)],
         "rate_free",
-        &TEMPS,
-        &loops,
     )
+    .issue(&TEMPS, &loops)
     .unwrap();
     f.certificates.rate_bounded = Some(c);
     f.validate().unwrap();
@@ -320,7 +319,7 @@ fn the_rate_term_of_the_claim_matters() {
     let delta = 1e-12 * p0.norm();
     let pk = [p0.clone(), DMatrix::identity(n, n) * delta];
     let issue = |rate: f64| {
-        RateBoundedCertificate::issue(
+        RateBoundedCertificate::unissued(
             "test loop",
             gamma,
             rate,
@@ -328,9 +327,8 @@ fn the_rate_term_of_the_claim_matters() {
             vec![0, 1],
             &pk,
             "rate_free",
-            &TEMPS,
-            &loops,
         )
+        .issue(&TEMPS, &loops)
     };
     let small = issue(1e-3);
     assert!(small.is_ok(), "{:?}", small.err());

@@ -96,7 +96,7 @@ pub fn issue_enlarged(
 ) -> std::result::Result<RateBoundedCertificate, Error> {
     let mut step = 0.0;
     loop {
-        let r = RateBoundedCertificate::issue(
+        let r = RateBoundedCertificate::unissued(
             loop_name,
             gamma0 * (1.0 + step),
             pr.rate_bound,
@@ -104,9 +104,8 @@ pub fn issue_enlarged(
             pr.basis_powers.to_vec(),
             pk,
             variant,
-            pr.points,
-            pr.loops,
-        );
+        )
+        .issue(pr.points, pr.loops);
         match r {
             Ok(c) => return Ok(c),
             Err(e) => {

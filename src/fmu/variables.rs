@@ -463,6 +463,17 @@ impl VariableStore {
             .ok_or_else(|| ModelError::Refused(format!("unknown {ty:?} value reference {vr}")))
     }
 
+    /// Validate a get call's references (an unknown one is refused before anything is
+    /// computed) and say whether any is an output, without allocating (a host reads every
+    /// step).
+    pub fn reads_output(&self, ty: VarType, vrs: &[u32]) -> Result<bool, ModelError> {
+        let mut any = false;
+        for vr in vrs {
+            any |= self.vars[self.index_checked(ty, *vr)?].causality == Causality::Output;
+        }
+        Ok(any)
+    }
+
     /// Positions of `vrs` of type `ty`, refusing an unknown reference.
     pub fn indices(&self, ty: VarType, vrs: &[u32]) -> Result<Vec<usize>, ModelError> {
         vrs.iter().map(|vr| self.index_checked(ty, *vr)).collect()

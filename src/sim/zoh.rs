@@ -264,7 +264,7 @@ fn combine_body<const K: usize, const FUSED: bool>(
     );
     let mut r0 = 0;
     while n - r0 >= 32 {
-        row_block::<K, 32, FUSED>(&cols, l, v, r0, &mut out[r0..r0 + 32]);
+        row_block::<K, 32, FUSED>(&cols, l, v, n, r0, &mut out[r0..r0 + 32]);
         r0 += 32;
     }
     // The rest as one block of a multiple of 4 rows (the propagator pads its tables to a
@@ -273,13 +273,13 @@ fn combine_body<const K: usize, const FUSED: bool>(
     if q > 0 {
         let o = &mut out[r0..r0 + 4 * q];
         match q {
-            1 => row_block::<K, 4, FUSED>(&cols, l, v, r0, o),
-            2 => row_block::<K, 8, FUSED>(&cols, l, v, r0, o),
-            3 => row_block::<K, 12, FUSED>(&cols, l, v, r0, o),
-            4 => row_block::<K, 16, FUSED>(&cols, l, v, r0, o),
-            5 => row_block::<K, 20, FUSED>(&cols, l, v, r0, o),
-            6 => row_block::<K, 24, FUSED>(&cols, l, v, r0, o),
-            _ => row_block::<K, 28, FUSED>(&cols, l, v, r0, o),
+            1 => row_block::<K, 4, FUSED>(&cols, l, v, n, r0, o),
+            2 => row_block::<K, 8, FUSED>(&cols, l, v, n, r0, o),
+            3 => row_block::<K, 12, FUSED>(&cols, l, v, n, r0, o),
+            4 => row_block::<K, 16, FUSED>(&cols, l, v, n, r0, o),
+            5 => row_block::<K, 20, FUSED>(&cols, l, v, n, r0, o),
+            6 => row_block::<K, 24, FUSED>(&cols, l, v, n, r0, o),
+            _ => row_block::<K, 28, FUSED>(&cols, l, v, n, r0, o),
         }
         r0 += 4 * q;
     }
@@ -287,24 +287,24 @@ fn combine_body<const K: usize, const FUSED: bool>(
         if n - r0 >= b {
             let o = &mut out[r0..r0 + b];
             match b {
-                2 => row_block::<K, 2, FUSED>(&cols, l, v, r0, o),
-                _ => row_block::<K, 1, FUSED>(&cols, l, v, r0, o),
+                2 => row_block::<K, 2, FUSED>(&cols, l, v, n, r0, o),
+                _ => row_block::<K, 1, FUSED>(&cols, l, v, n, r0, o),
             }
             r0 += b;
         }
     }
 }
 
-/// Rows `r0 .. r0 + B` of [`combine`], summed in `B` accumulators.
+/// Rows `r0 .. r0 + B` of [`combine`] (n rows in all), summed in `B` accumulators.
 #[inline(always)]
 fn row_block<const K: usize, const B: usize, const FUSED: bool>(
     cols: &[&[f64]; K],
     l: &[f64; K],
     v: &[f64],
+    n: usize,
     r0: usize,
     out: &mut [f64],
 ) {
-    let n = cols[0].len() / v.len().max(1);
     assert!(
         r0 + B <= n && cols.iter().all(|c| c.len() == n * v.len()) && out.len() == B,
         "row block shapes"

@@ -125,13 +125,7 @@ impl ClosedLoopModel {
     /// Values of `vrs`; each output is computed alone at the current state, temperature and
     /// inputs (one row of the output map, docs/simulation.md §5.1), nothing allocated.
     fn read(&mut self, ty: VarType, vrs: &[u32], out: &mut [f64]) -> Result<(), ModelError> {
-        // The whole call is validated before anything is computed or written.
-        let mut any_output = false;
-        for vr in vrs {
-            let k = self.store.index_checked(ty, *vr)?;
-            any_output |= self.store.vars()[k].causality == Causality::Output;
-        }
-        if any_output {
+        if self.store.reads_output(ty, vrs)? {
             self.ensure()?;
         }
         let t = self.store.at(self.slots.temperature);

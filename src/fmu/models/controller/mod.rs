@@ -75,15 +75,8 @@ impl ControllerModel {
     }
 
     fn read(&mut self, ty: VarType, vrs: &[u32], out: &mut [f64]) -> Result<(), ModelError> {
-        // The whole call is validated before anything is computed or written; nothing is
-        // allocated (a host reads the command every step).
-        let mut any_output = false;
-        for r in vrs {
-            let k = self.store.index_checked(ty, *r)?;
-            any_output |= self.store.vars()[k].causality == Causality::Output;
-        }
         let mut y = None;
-        if any_output {
+        if self.store.reads_output(ty, vrs)? {
             self.ensure()?;
             let (t, w) = (self.store.at(self.temperature), self.w());
             y = Some(self.core.output(t, &w, 0));
