@@ -148,7 +148,7 @@ fn one(modes: usize, params: usize) {
                 .synthesis
                 .solves
                 .iter()
-                .chain(std::iter::once(&d.certificate.solve))
+                .chain(d.certificate.solve.as_ref())
                 .map(|s| {
                     serde_json::json!({
                         "problem": s.problem, "solve_s": s.solve_time_s,

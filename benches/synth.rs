@@ -30,7 +30,7 @@ fn main() {
         let solves: Vec<_> = s
             .solves
             .iter()
-            .chain(std::iter::once(&o.design.certificate.solve))
+            .chain(o.design.certificate.solve.as_ref())
             .collect();
         let solver: f64 = solves.iter().map(|r| r.solve_time_s).sum();
         let setup_s: f64 = solves.iter().map(|r| r.setup_time_s).sum();

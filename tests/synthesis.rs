@@ -195,12 +195,35 @@ fn two_vertex_design_with_disk_is_certified_and_inside_the_disk() {
         disk_radius: Some(50.0),
         ..SynthesisOptions::default()
     };
-    let d = synthesize_and_certify(&gp, &opts, &mut |_| {}).unwrap();
+    let mut lines = Vec::new();
+    let d = synthesize_and_certify(&gp, &opts, &mut |l| lines.push(l.to_string())).unwrap();
     let g = d.synthesis.gamma_opt;
     let gc = d.certificate.gamma;
     assert!(
         gc >= g * (1.0 - 1e-6) && gc <= (1.0 + opts.backoff) * g * (1.0 + 1e-3),
         "{g} {gc}"
+    );
+    // Both vertex controllers came from the explicit formula (docs/synthesis.md §5.1), and
+    // the route with the vertex SDPs certifies the same problem to within the 1e-3 the
+    // formula may sit above the back-off gamma.
+    let explicit = lines
+        .iter()
+        .filter(|l| l.contains("explicit formula at gamma"))
+        .count();
+    assert_eq!(explicit, 2, "{lines:#?}");
+    let sdp_route = synthesize_and_certify(
+        &gp,
+        &SynthesisOptions {
+            explicit_vertices: false,
+            ..opts.clone()
+        },
+        &mut |_| {},
+    )
+    .unwrap();
+    let gs = sdp_route.certificate.gamma;
+    assert!(
+        (gc - gs).abs() <= 2e-3 * gs,
+        "explicit route {gc} vs vertex-SDP route {gs}"
     );
     // Frozen closed loops at interior points stay below the certificate and inside the disk.
     for k in 0..=10 {

@@ -281,7 +281,10 @@ fn robust_options(
     Ok(crate::synthesis::dk::DkOptions {
         max_iterations,
         tolerance,
-        synthesis: synthesis.clone(),
+        synthesis: SynthesisOptions {
+            explicit_vertices: d.synthesis.explicit_vertices,
+            ..synthesis.clone()
+        },
         ..d
     })
 }

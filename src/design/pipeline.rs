@@ -172,23 +172,16 @@ fn unscaled_from_scaled(run: &DkRun) -> Result<crate::synthesis::Certificate> {
         if p_check.passes() && checks.iter().all(DefinitenessCheck::passes) {
             return Ok(crate::synthesis::Certificate {
                 gamma: g,
-                gamma_sdp,
+                gamma_sdp: None,
                 p: p1,
                 p_check,
                 vertex_checks: checks,
                 strict_slack: None,
-                solve: crate::synthesis::SolveReport {
-                    problem: "certificate (derived from the scaled certificate, no SDP)".into(),
-                    status: crate::sdp::SdpStatus::Solved,
-                    iterations: 0,
-                    primal_residual: 0.0,
-                    dual_residual: 0.0,
-                    solve_time_s: 0.0,
-                    setup_time_s: 0.0,
-                    n_vars: 0,
-                    n_rows: 0,
-                    first_attempt: None,
-                },
+                solve: None,
+                source: format!(
+                    "derived from the scaled certificate (no SDP; bound {gamma_sdp:.6} before the \
+                     rounding enlargement)"
+                ),
             });
         }
         step = if step == 0.0 { 1e-9 } else { 2.0 * step };

@@ -24,8 +24,12 @@ pub fn summary(o: &RunOutcome) -> String {
     );
     row(
         "gamma_certified (closed-loop LMI, checked)",
-        format!("{:.6}  (SDP gamma {:.6})", c.gamma, c.gamma_sdp),
+        match c.gamma_sdp {
+            Some(g) => format!("{:.6}  (SDP gamma {g:.6})", c.gamma),
+            None => format!("{:.6}", c.gamma),
+        },
     );
+    row("  P from", c.source.clone());
     row(
         "  certified for",
         "synthesis model w -> z, any T(t) in the box".into(),
@@ -131,7 +135,7 @@ pub fn summary(o: &RunOutcome) -> String {
     for r in s
         .solves
         .iter()
-        .chain(std::iter::once(&c.solve))
+        .chain(c.solve.as_ref())
         .chain(physical_solve)
     {
         row(

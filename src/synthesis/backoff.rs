@@ -7,6 +7,7 @@
 
 use nalgebra::DMatrix;
 
+use super::explicit;
 use super::lmis::{backoff_constraints, cov_problem, form_lmis, form_vars, vertex_vars, LmiForm};
 use super::report::{retry_note, solve_reported, SolveReport};
 use super::{SynthesisMethod, SynthesisOptions};
@@ -14,6 +15,14 @@ use crate::error::{Error, Result};
 use crate::interconnect::GeneralizedPlant;
 use crate::lti::linalg::sym;
 use crate::sdp::{AffineMat, Sdp, SdpSolution};
+
+/// A vertex problem's gamma_i is accepted up to `gamma_backoff (1 + VERTEX_ACCEPT)`; the
+/// explicit formula is evaluated at that gamma (docs/synthesis.md §5.1).
+pub const VERTEX_ACCEPT: f64 = 1e-4;
+
+/// The relative gammas above `gamma_backoff` at which the explicit vertex formula is tried, in
+/// order (docs/synthesis.md §5.1).
+const EXPLICIT_GAMMAS: [f64; 2] = [VERTEX_ACCEPT, 1e-3];
 
 /// The change-of-variables values `(A^, B^, C^, D^)` at one vertex.
 #[derive(Debug, Clone)]
@@ -121,8 +130,48 @@ fn vertex_problems(
     solves: &mut Vec<SolveReport>,
 ) -> Result<Option<Vec<VertexValues>>> {
     let nv = p.vertices.len();
+    let mut ctrl: Vec<Option<VertexValues>> = vec![None; nv];
+    if opts.explicit_vertices {
+        for (i, slot) in ctrl.iter_mut().enumerate() {
+            // docs/synthesis.md §5.1: the acceptance gamma of the SDP route first, then the
+            // wider one (the back-off leaves the projection LMIs nearly active, and the
+            // formula's f64 evaluation needs a little room)
+            let mut found = None;
+            for rel in EXPLICIT_GAMMAS {
+                let gamma_e = gamma_backoff * (1.0 + rel);
+                if let Some((vals, depth)) =
+                    explicit::vertex_values(p, i, xv, yv, gamma_e, opts.disk_radius)?
+                {
+                    found = Some((vals, depth, gamma_e));
+                    break;
+                }
+            }
+            match found {
+                Some((vals, depth, gamma_e)) => {
+                    log(&format!(
+                        "vertex {i} controller variables: explicit formula at gamma {gamma_e:.6}; \
+                         bounded-real{} LMI negative in f64 (relative depth {depth:.3e})",
+                        if opts.disk_radius.is_some() {
+                            " and disk"
+                        } else {
+                            ""
+                        }
+                    ));
+                    *slot = Some(vals);
+                }
+                None => log(&format!(
+                    "vertex {i} controller variables: the explicit formula fails the f64 checks; \
+                     solving the vertex SDP"
+                )),
+            }
+        }
+    }
+    let todo: Vec<usize> = (0..nv).filter(|&i| ctrl[i].is_none()).collect();
+    if todo.is_empty() {
+        return Ok(Some(ctrl.into_iter().flatten().collect()));
+    }
     let mut problems = Vec::new();
-    for i in 0..nv {
+    for &i in &todo {
         let mut sdp = Sdp::new();
         let kv = [vertex_vars(p, &mut sdp)];
         let g = sdp.scalar();
@@ -137,18 +186,18 @@ fn vertex_problems(
             opts,
             &mut sdp,
         )?;
-        problems.push((sdp, kv[0], g));
+        problems.push((i, sdp, kv[0], g));
     }
     log(&format!(
-        "{nv} vertex problems (controller variables, X and Y fixed): {} variables each, solving...",
-        problems.first().map_or(0, |pr| pr.0.n_vars())
+        "{} vertex problems (controller variables, X and Y fixed): {} variables each, solving...",
+        problems.len(),
+        problems.first().map_or(0, |pr| pr.1.n_vars())
     ));
     let settings = opts.sdp;
     let solved: Vec<Result<SdpSolution>> = std::thread::scope(|sc| {
         let handles: Vec<_> = problems
             .iter()
-            .enumerate()
-            .map(|(i, (sdp, _, _))| {
+            .map(|(i, sdp, _, _)| {
                 sc.spawn(move || sdp.solve(&format!("vertex {i} controller variables"), &settings))
             })
             .collect();
@@ -164,9 +213,9 @@ fn vertex_problems(
             })
             .collect()
     });
-    let mut ctrl = Vec::new();
     let mut ok = true;
-    for (i, (res, (_, k, g))) in solved.into_iter().zip(&problems).enumerate() {
+    for (res, (i, _, k, g)) in solved.into_iter().zip(&problems) {
+        let i = *i;
         let name = format!("vertex {i} controller variables (X, Y fixed)");
         match res {
             Ok(s) => {
@@ -183,8 +232,8 @@ fn vertex_problems(
                 solves.push(SolveReport::from(&name, &s));
                 // The back-off maximizes t, which makes the projection LMIs nearly active at
                 // gamma_backoff, so gamma_i lands at gamma_backoff up to solver accuracy.
-                if s.scalar(g) <= gamma_backoff * (1.0 + 1e-4) {
-                    ctrl.push(VertexValues {
+                if s.scalar(g) <= gamma_backoff * (1.0 + VERTEX_ACCEPT) {
+                    ctrl[i] = Some(VertexValues {
                         ah: s.value(&k.ah),
                         bh: s.value(&k.bh),
                         ch: s.value(&k.ch),
@@ -203,5 +252,5 @@ fn vertex_problems(
             }
         }
     }
-    Ok(ok.then_some(ctrl))
+    Ok(ok.then(|| ctrl.into_iter().flatten().collect()))
 }

@@ -44,8 +44,9 @@ impl Default for CertifyOptions {
 pub struct Certificate {
     /// The certified gamma (checked in f64 by eigenvalues against the rounding allowance).
     pub gamma: f64,
-    /// gamma returned by the accepted SDP solve, before the a-posteriori enlargement.
-    pub gamma_sdp: f64,
+    /// gamma returned by the accepted SDP solve, before the a-posteriori enlargement (`None`
+    /// when no SDP ran).
+    pub gamma_sdp: Option<f64>,
     /// The common Lyapunov matrix P > 0 (closed-loop state coordinates: plant states, then
     /// controller states).
     pub p: DMatrix<f64>,
@@ -55,8 +56,12 @@ pub struct Certificate {
     pub vertex_checks: Vec<DefinitenessCheck>,
     /// The strict slack `s` of the re-solve, when the first point missed the allowance.
     pub strict_slack: Option<f64>,
-    /// Solver report of the accepted certificate SDP solve.
-    pub solve: SolveReport,
+    /// Solver report of the accepted certificate SDP solve; `None` when `P` came from elsewhere
+    /// and only the f64 checks ran (a `P` derived from the D-K scaled certificate,
+    /// docs/synthesis.md §12.2).
+    pub solve: Option<SolveReport>,
+    /// Where `P` came from (printed with the number).
+    pub source: String,
 }
 
 impl Certificate {
@@ -211,12 +216,13 @@ pub fn certify(systems: &[StateSpace], opts: &CertifyOptions) -> Result<Certific
         Ok((gamma, p_check, vertex_checks)) => {
             return Ok(Certificate {
                 gamma,
-                gamma_sdp,
+                gamma_sdp: Some(gamma_sdp),
                 p,
                 p_check,
                 vertex_checks,
                 strict_slack: None,
-                solve: report,
+                solve: Some(report),
+                source: "certificate SDP".into(),
             })
         }
         Err(why) => why,
@@ -241,12 +247,13 @@ pub fn certify(systems: &[StateSpace], opts: &CertifyOptions) -> Result<Certific
     match accept(systems, &p2, gamma2, opts.max_enlargement) {
         Ok((gamma, p_check, vertex_checks)) => Ok(Certificate {
             gamma,
-            gamma_sdp: gamma2,
+            gamma_sdp: Some(gamma2),
             p: p2,
             p_check,
             vertex_checks,
             strict_slack: Some(s),
-            solve: report2,
+            solve: Some(report2),
+            source: "certificate SDP (strict-slack re-solve)".into(),
         }),
         Err(why) => Err(Error::numerical(
             "certify",

@@ -92,6 +92,7 @@ use crate::sdp::SdpSettings;
 pub mod backoff;
 pub mod certificate;
 pub mod dk;
+pub mod explicit;
 pub mod frozen;
 pub mod gamma;
 pub mod lmis;
@@ -146,6 +147,10 @@ pub struct SynthesisOptions {
     /// with the disk (exact gamma_opt with the pole region) instead of the projection form
     /// (which cannot carry the disk and gives the gamma_opt without it).
     pub joint_gamma: bool,
+    /// With `Decoupled`: try the explicit controller formula for each vertex first
+    /// ([`explicit`], docs/synthesis.md §5.1) and solve the vertex SDP only where its result
+    /// fails the f64 checks of the bounded-real or the disk LMI.
+    pub explicit_vertices: bool,
     /// Settings of every synthesis SDP solve.
     pub sdp: SdpSettings,
 }
@@ -159,6 +164,7 @@ impl Default for SynthesisOptions {
             margin: 1e-8,
             method: SynthesisMethod::Decoupled,
             joint_gamma: false,
+            explicit_vertices: true,
             sdp: SdpSettings::default(),
         }
     }
@@ -314,12 +320,14 @@ pub fn synthesize_and_certify(
         },
     )?;
     log(&format!(
-        "certificate: gamma_certified = {:.6} ({} after {} iterations, {:.2} s); smallest slack \
-         over the rounding allowance {:.3e}{}",
+        "certificate: gamma_certified = {:.6} (P from {}{}); smallest slack over the rounding \
+         allowance {:.3e}{}",
         cert.gamma,
-        cert.solve.status,
-        cert.solve.iterations,
-        cert.solve.solve_time_s,
+        cert.source,
+        cert.solve.as_ref().map_or(String::new(), |r| format!(
+            ", {} after {} iterations, {:.2} s",
+            r.status, r.iterations, r.solve_time_s
+        )),
         cert.min_slack(),
         cert.strict_slack.map_or(String::new(), |s| format!(
             " (re-solved with strict slack {s:.3e})"

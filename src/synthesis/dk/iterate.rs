@@ -26,7 +26,9 @@ pub struct DkOptions {
     pub max_iterations: usize,
     /// Stop when the best-so-far gamma improves by less than this fraction (0.001 = 0.1 %).
     pub tolerance: f64,
-    /// Options of every K-step synthesis.
+    /// Options of every K-step synthesis. The default solves the vertex SDPs (no explicit
+    /// vertex formula): with the formula the measured D-K path ends at a controller whose
+    /// unscaled and physical-loop certificate SDPs fail (docs/synthesis.md §12.3).
     pub synthesis: SynthesisOptions,
     /// Options of every D-step.
     pub d_step: DStepOptions,
@@ -37,7 +39,10 @@ impl Default for DkOptions {
         DkOptions {
             max_iterations: 8,
             tolerance: 1e-3,
-            synthesis: SynthesisOptions::default(),
+            synthesis: SynthesisOptions {
+                explicit_vertices: false,
+                ..SynthesisOptions::default()
+            },
             d_step: DStepOptions::default(),
         }
     }
