@@ -4,11 +4,20 @@
 //! (`src/lpv/second_order.rs`).
 //!
 //! Run (never in CI; minutes to hours): `OPENBLAS_NUM_THREADS=1 cargo bench --bench scaling
-//! [-- --modes 1,2,4 --params 1,2]`. Each size runs in a child process (this binary with
-//! `--one MODES PARAMS`) so its peak RSS (VmHWM) is its own; a size is stopped when it passes
-//! 10 minutes or 16 GiB, and the larger sizes of that parameter count are then skipped. The
-//! table and the fitted growth exponents are printed and written to `target/scaling.json`
-//! (plot: `.venv/bin/python benches/scaling_plot.py target/scaling.json`).
+//! [-- --modes 1,2,4 --params 1,2] [--cvxpy .venv-with-cvxpy/bin/python] [--out FILE]`. Each
+//! size runs in a child process (this binary with `--one MODES PARAMS`) so its peak RSS
+//! (VmHWM) is its own; a size is stopped when it passes 10 minutes or 16 GiB, and the larger
+//! sizes of that parameter count are then skipped. The table and the fitted growth exponents
+//! are printed and written to `target/scaling.json` (or `--out`; plot: `.venv/bin/python
+//! benches/scaling_plot.py target/scaling.json`).
+//!
+//! With `--cvxpy PYTHON` the child also writes its plant, in the coordinates synthesis sees, as
+//! a plant file (docs/plant-file.md, vertex form, the default back-off, kappa and disk;
+//! `target/scaling_plant_MxP.json`), and right after the Rust size the like-for-like cvxpy +
+//! Clarabel decoupled route of `benches/synth_baseline.py --plant` runs on that file under the
+//! same limits: both synthesis times (Rust without the certificate, cut where the certificate
+//! starts, as `synth_baseline.py` cuts `hyperlpv synth`), both gamma_opt (must agree within
+//! 0.5 %) and the ratio are printed and stored in the row's `cvxpy`.
 //!
 //! The generated plant (`plant`): n_m elastic modes of a free-free Euler-Bernoulli beam, unit
 //! modal masses (M = I), modal damping 2 zeta w_i with zeta = 0.02, stiffness
@@ -29,6 +38,12 @@
 //! in [q; q'] the synthesis's first SDP ends NumericalError from 6 modes on (stiffness up to
 //! w_6^2 = 1.1e5; the synthesis does not balance the plant's states itself yet), in the
 //! scaled coordinates it runs (issue 17, item 4; README, Benchmarks).
+//!
+//! With `HYPERLPV_SCALING_BALANCE=state` (or `full`) the vertex plants (in whichever of the two
+//! coordinates) are balanced before synthesis by the diagonal power-of-two similarity of
+//! `synthesis::rate::Scaling::balance` (Osborne's iteration on `[A B; C 0]` over all vertices;
+//! `full` also scales u and y): the same w -> z problem, so the same gamma, in better-conditioned
+//! coordinates (docs/scaling.md §3).
 
 use std::io::BufRead;
 use std::time::{Duration, Instant};
@@ -36,6 +51,12 @@ use std::time::{Duration, Instant};
 use hyperlpv::interconnect::{FrozenPlant, GeneralizedPlant};
 use hyperlpv::lpv::second_order::SecondOrderLpv;
 use hyperlpv::lpv::ParameterBox;
+use hyperlpv::plant_file::output::plant_point;
+use hyperlpv::plant_file::schema::{
+    ChannelSpec, Form, MethodSpec, ParameterSpec, PlantFile, PoleRegionSpec, SynthesisSpec,
+    PLANT_FORMAT, PLANT_FORMAT_VERSION,
+};
+use hyperlpv::synthesis::rate::Scaling;
 use hyperlpv::synthesis::{synthesize_and_certify, SynthesisOptions};
 use nalgebra::DMatrix;
 
@@ -46,9 +67,13 @@ const TIME_LIMIT: Duration = Duration::from_secs(600);
 const RSS_LIMIT_KIB: u64 = 16 * 1024 * 1024;
 /// Set (to anything) to run the plants in frequency-scaled modal coordinates (module docs).
 const SCALED_STATES_ENV: &str = "HYPERLPV_SCALING_SCALED_STATES";
+/// `state` or `full`: balance the plant's states (and with `full` its u and y) before
+/// synthesis (`Balance`; issue 17, item 4).
+const BALANCE_ENV: &str = "HYPERLPV_SCALING_BALANCE";
 
-/// The generated plant of the module docs: `modes` elastic modes, `params` parameters.
-fn plant(modes: usize, params: usize) -> GeneralizedPlant {
+/// The generated plant of the module docs: `modes` elastic modes, `params` parameters; the box
+/// and the vertex plants in the coordinates chosen by the environment (module docs).
+fn plant(modes: usize, params: usize) -> (ParameterBox, Vec<FrozenPlant>) {
     let w: Vec<f64> = (0..modes)
         .map(|i| W1_RAD_S * (BETA_L[i] / BETA_L[0]).powi(2))
         .collect();
@@ -122,7 +147,97 @@ fn plant(modes: usize, params: usize) -> GeneralizedPlant {
             }
         })
         .collect();
-    GeneralizedPlant::new(pbox, corners).expect("generated plant")
+    (pbox, corners)
+}
+
+/// How the generated plant's states are balanced before synthesis (`BALANCE_ENV`).
+#[derive(Clone, Copy, PartialEq, Debug)]
+enum Balance {
+    /// The plant as generated.
+    None,
+    /// `x = T x~`, T diagonal (powers of two) from Osborne's iteration on `[A B; C 0]` over all
+    /// vertices (the T of `Scaling::balance`, docs/synthesis.md §13.6), u and y unscaled.
+    State,
+    /// T together with the u and y scalings of `Scaling::balance` (D12 columns and D21 rows
+    /// normalized); w and z are untouched, so the w -> z problem and gamma are the same.
+    Full,
+}
+
+fn balance_mode() -> Balance {
+    match std::env::var(BALANCE_ENV).as_deref() {
+        Err(_) | Ok("") | Ok("none") => Balance::None,
+        Ok("state") => Balance::State,
+        Ok("full") => Balance::Full,
+        Ok(v) => panic!("{BALANCE_ENV} must be none, state or full, got {v:?}"),
+    }
+}
+
+/// The vertex plants balanced as `mode` says, and log2 of the smallest and largest entry of T.
+fn balanced(corners: Vec<FrozenPlant>, mode: Balance) -> (Vec<FrozenPlant>, [f64; 2]) {
+    if mode == Balance::None {
+        return (corners, [0.0, 0.0]);
+    }
+    let mut s = Scaling::balance(&corners);
+    if mode == Balance::State {
+        s.input
+            .iter_mut()
+            .chain(s.output.iter_mut())
+            .for_each(|v| *v = 1.0);
+    }
+    let lg: Vec<f64> = s.state.iter().map(|t| t.log2()).collect();
+    let range = [
+        lg.iter().copied().fold(f64::INFINITY, f64::min),
+        lg.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+    ];
+    (corners.iter().map(|p| s.plant(p)).collect(), range)
+}
+
+/// The vertex plants as a plant file (docs/plant-file.md, vertex form, quadratic method) with
+/// the back-off, kappa and disk of `opts`: the input of the cvxpy route
+/// (`benches/synth_baseline.py --plant`), and of `hyperlpv synth --plant`.
+fn plant_file(pbox: &ParameterBox, corners: &[FrozenPlant], opts: &SynthesisOptions) -> PlantFile {
+    let p0 = &corners[0];
+    PlantFile {
+        format: PLANT_FORMAT.to_string(),
+        format_version: PLANT_FORMAT_VERSION,
+        description: Some("benches/scaling.rs generated free-free beam plant".into()),
+        parameters: pbox
+            .names()
+            .iter()
+            .map(|name| ParameterSpec {
+                name: name.clone(),
+                bounds: [0.0, 1.0],
+                rate_bounds: None,
+                grid: None,
+            })
+            .collect(),
+        channels: ChannelSpec {
+            nw: p0.b1.ncols(),
+            nu: p0.b2.ncols(),
+            nz: p0.c1.nrows(),
+            ny: p0.c2.nrows(),
+            w_names: None,
+            u_names: None,
+            z_names: None,
+            y_names: None,
+        },
+        form: Form::Vertex,
+        points: corners
+            .iter()
+            .enumerate()
+            .map(|(j, p)| plant_point(pbox.vertex(j), p))
+            .collect(),
+        synthesis: Some(SynthesisSpec {
+            method: MethodSpec::Quadratic,
+            variant: None,
+            basis: None,
+            backoff_factor: Some(1.0 + opts.backoff),
+            kappa: Some(opts.kappa),
+            pole_region: opts.disk_radius.map(|r| PoleRegionSpec {
+                disk_radius_rad_s: r,
+            }),
+        }),
+    }
 }
 
 fn vm_kib(pid: &str, key: &str) -> Option<u64> {
@@ -135,14 +250,51 @@ fn vm_kib(pid: &str, key: &str) -> Option<u64> {
         .ok()
 }
 
-/// Child: one size; prints one JSON line.
-fn one(modes: usize, params: usize) {
-    let p = plant(modes, params);
+/// The coordinates the plants run in, for the table (module docs).
+fn coordinates() -> String {
+    let base = if std::env::var_os(SCALED_STATES_ENV).is_some() {
+        "[w q; q']"
+    } else {
+        "[q; q']"
+    };
+    match balance_mode() {
+        Balance::None => base.to_string(),
+        Balance::State => format!("{base}, Osborne state balancing"),
+        Balance::Full => format!("{base}, Osborne state + u/y balancing"),
+    }
+}
+
+/// Child: one size; prints one JSON line. With `plant_out`, first writes the plant (in the
+/// coordinates synthesis sees) there as a plant file, checked by the plant file's own checks.
+fn one(modes: usize, params: usize, plant_out: Option<&str>) {
+    let opts = SynthesisOptions::default();
+    let (pbox, corners) = plant(modes, params);
+    let (corners, t_log2) = balanced(corners, balance_mode());
+    if let Some(path) = plant_out {
+        let f = plant_file(&pbox, &corners, &opts);
+        f.check()
+            .expect("the generated plant file passes the plant file checks");
+        std::fs::write(path, f.to_json()).expect("write the plant file");
+    }
+    let p = GeneralizedPlant::new(pbox, corners).expect("generated plant");
     let t0 = Instant::now();
-    let r = synthesize_and_certify(&p, &SynthesisOptions::default(), &mut |_| {});
+    // The synthesis time, without the certificate: the time of the log line that starts it
+    // (the same cut as benches/synth_baseline.py makes for `hyperlpv synth`).
+    let mut synthesis_s = None;
+    let r = synthesize_and_certify(&p, &opts, &mut |l: &str| {
+        if l.starts_with("certificate: solving") {
+            synthesis_s = Some(t0.elapsed().as_secs_f64());
+        }
+    });
     let total = t0.elapsed().as_secs_f64();
     let hwm = vm_kib("self", "VmHWM:").unwrap_or(0);
-    let out = match r {
+    let head = serde_json::json!({
+        "modes": modes, "params": params, "states": 2 * modes,
+        "vertices": 1usize << params, "seconds": total, "synthesis_s": synthesis_s,
+        "coordinates": coordinates(), "balance_t_log2": t_log2, "peak_rss_kib": hwm,
+    });
+    let mut out = head.as_object().expect("object").clone();
+    match r {
         Ok(d) => {
             let solves: Vec<_> = d
                 .synthesis
@@ -151,25 +303,23 @@ fn one(modes: usize, params: usize) {
                 .chain(std::iter::once(&d.certificate.solve))
                 .map(|s| {
                     serde_json::json!({
-                        "problem": s.problem, "solve_s": s.solve_time_s,
+                        "problem": s.problem, "status": s.status.to_string(),
+                        "iterations": s.iterations, "solve_s": s.solve_time_s,
                         "setup_s": s.setup_time_s, "vars": s.n_vars, "rows": s.n_rows,
                     })
                 })
                 .collect();
-            serde_json::json!({
-                "modes": modes, "params": params, "states": 2 * modes,
-                "vertices": 1usize << params, "ok": true, "seconds": total,
-                "gamma_opt": d.synthesis.gamma_opt, "gamma_certified": d.certificate.gamma,
-                "peak_rss_kib": hwm, "solves": solves,
-            })
+            out.insert("ok".into(), true.into());
+            out.insert("gamma_opt".into(), d.synthesis.gamma_opt.into());
+            out.insert("gamma_certified".into(), d.certificate.gamma.into());
+            out.insert("solves".into(), solves.into());
         }
-        Err(e) => serde_json::json!({
-            "modes": modes, "params": params, "states": 2 * modes,
-            "vertices": 1usize << params, "ok": false, "seconds": total,
-            "error": e.to_string(), "peak_rss_kib": hwm,
-        }),
-    };
-    println!("{out}");
+        Err(e) => {
+            out.insert("ok".into(), false.into());
+            out.insert("error".into(), e.to_string().into());
+        }
+    }
+    println!("{}", serde_json::Value::Object(out));
 }
 
 /// Least-squares slope of log y against log x.
@@ -198,18 +348,102 @@ fn list(args: &[String], flag: &str, default: &[usize]) -> Vec<usize> {
         .unwrap_or_else(|| default.to_vec())
 }
 
+/// Run `cmd` with its stdout piped, stopping it past the time or memory limit. Returns why it
+/// was stopped (if it was), its first stdout line that starts with `{`, the wall time and the
+/// peak RSS seen (KiB).
+fn run_limited(mut cmd: std::process::Command) -> (Option<&'static str>, Option<String>, f64, u64) {
+    let mut child = cmd
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .expect("child");
+    let pid = child.id().to_string();
+    let t0 = Instant::now();
+    let mut peak = 0u64;
+    let stopped = loop {
+        if child.try_wait().expect("wait").is_some() {
+            break None;
+        }
+        peak = peak.max(vm_kib(&pid, "VmRSS:").unwrap_or(0));
+        if t0.elapsed() > TIME_LIMIT {
+            break Some("time limit (10 min)");
+        }
+        if peak > RSS_LIMIT_KIB {
+            break Some("memory limit (16 GiB)");
+        }
+        std::thread::sleep(Duration::from_millis(200));
+    };
+    let secs = t0.elapsed().as_secs_f64();
+    if stopped.is_some() {
+        child.kill().ok();
+        child.wait().ok();
+        return (stopped, None, secs, peak);
+    }
+    let out = child.stdout.take().expect("stdout");
+    let line = std::io::BufReader::new(out)
+        .lines()
+        .map_while(|l| l.ok())
+        .find(|l| l.starts_with('{'));
+    (None, line, secs, peak)
+}
+
+fn arg<'a>(args: &'a [String], flag: &str) -> Option<&'a str> {
+    args.iter()
+        .position(|a| a == flag)
+        .and_then(|i| args.get(i + 1))
+        .map(String::as_str)
+}
+
+/// The cvxpy route (`benches/synth_baseline.py --plant`) on the plant file the Rust child
+/// wrote, right after it; its row beside the Rust row, with both gammas and the time ratio.
+fn cvxpy_row(python: &str, plant: &std::path::Path, rust: &serde_json::Value) -> serde_json::Value {
+    let script = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("benches/synth_baseline.py");
+    let mut cmd = std::process::Command::new(python);
+    cmd.arg(&script)
+        .arg("--plant")
+        .arg(plant)
+        .env("OPENBLAS_NUM_THREADS", "1");
+    let (stopped, line, secs, peak) = run_limited(cmd);
+    let mut row: serde_json::Value = match (stopped, line) {
+        (Some(why), _) => serde_json::json!({"ok": false, "stopped": why}),
+        (None, Some(l)) => serde_json::from_str(&l).expect("cvxpy JSON line"),
+        (None, None) => {
+            serde_json::json!({"ok": false, "error": "no JSON line from the cvxpy route"})
+        }
+    };
+    row["wall_s"] = secs.into();
+    row["peak_rss_kib"] = peak.into();
+    if let (Some(g_py), Some(g_rs)) = (row["gamma_opt"].as_f64(), rust["gamma_opt"].as_f64()) {
+        let rel = (g_py - g_rs).abs() / g_rs;
+        row["gamma_rel_diff"] = rel.into();
+        row["gammas_agree"] = (rel <= 5e-3).into();
+    }
+    if let (Some(t_py), Some(t_rs)) = (row["seconds"].as_f64(), rust["synthesis_s"].as_f64()) {
+        row["ratio_python_over_rust"] = (t_py / t_rs).into();
+    }
+    row
+}
+
 fn main() {
     // SAFETY: set before the first BLAS call.
     unsafe { std::env::set_var("OPENBLAS_NUM_THREADS", "1") };
     let args: Vec<String> = std::env::args().collect();
     if let Some(i) = args.iter().position(|a| a == "--one") {
-        one(args[i + 1].parse().unwrap(), args[i + 2].parse().unwrap());
+        one(
+            args[i + 1].parse().unwrap(),
+            args[i + 2].parse().unwrap(),
+            arg(&args, "--plant-out"),
+        );
         return;
     }
     let modes = list(&args, "--modes", &[1, 2, 3, 4, 5, 6, 7, 8]);
     let params = list(&args, "--params", &[1, 2, 3]);
+    let python = arg(&args, "--cvxpy");
+    let target = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("target");
+    std::fs::create_dir_all(&target).expect("target dir");
+    let path = arg(&args, "--out").map_or_else(|| target.join("scaling.json"), Into::into);
     let load = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
     println!("load average before the run: {}", load.trim());
+    println!("coordinates: {}", coordinates());
     let exe = std::env::current_exe().expect("own path");
     let mut rows: Vec<serde_json::Value> = Vec::new();
     for &p in &params {
@@ -218,43 +452,20 @@ fn main() {
                 (1..=8).contains(&m) && (1..=3).contains(&p),
                 "1-8 modes, 1-3 params"
             );
-            let mut child = std::process::Command::new(&exe)
-                .args(["--one", &m.to_string(), &p.to_string()])
-                .stdout(std::process::Stdio::piped())
-                .spawn()
-                .expect("child");
-            let pid = child.id().to_string();
-            let t0 = Instant::now();
-            let mut peak = 0u64;
-            let stopped = loop {
-                if child.try_wait().expect("wait").is_some() {
-                    break None;
-                }
-                peak = peak.max(vm_kib(&pid, "VmRSS:").unwrap_or(0));
-                if t0.elapsed() > TIME_LIMIT {
-                    break Some("time limit (10 min)");
-                }
-                if peak > RSS_LIMIT_KIB {
-                    break Some("memory limit (16 GiB)");
-                }
-                std::thread::sleep(Duration::from_millis(200));
-            };
-            let row = if let Some(why) = stopped {
-                child.kill().ok();
-                child.wait().ok();
+            let plant_path = target.join(format!("scaling_plant_{m}x{p}.json"));
+            let mut cmd = std::process::Command::new(&exe);
+            cmd.args(["--one", &m.to_string(), &p.to_string()]);
+            if python.is_some() {
+                cmd.arg("--plant-out").arg(&plant_path);
+            }
+            let (stopped, line, secs, peak) = run_limited(cmd);
+            let mut row = if let Some(why) = stopped {
                 serde_json::json!({
                     "modes": m, "params": p, "states": 2 * m, "vertices": 1usize << p,
-                    "ok": false, "stopped": why, "seconds": t0.elapsed().as_secs_f64(),
-                    "peak_rss_kib": peak,
+                    "ok": false, "stopped": why, "seconds": secs, "peak_rss_kib": peak,
                 })
             } else {
-                let out = child.stdout.take().expect("stdout");
-                let line = std::io::BufReader::new(out)
-                    .lines()
-                    .map_while(|l| l.ok())
-                    .find(|l| l.starts_with('{'))
-                    .unwrap_or_else(|| "{}".into());
-                serde_json::from_str(&line).expect("child JSON")
+                serde_json::from_str(&line.unwrap_or_else(|| "{}".into())).expect("child JSON")
             };
             println!(
                 "modes {m} params {p} (states {}, vertices {}): {}",
@@ -262,8 +473,10 @@ fn main() {
                 1 << p,
                 if row["ok"].as_bool() == Some(true) {
                     format!(
-                        "{:.2} s, gamma_opt {:.6}, gamma_certified {:.6}, peak RSS {:.0} MiB",
+                        "{:.2} s ({:.2} s synthesis), gamma_opt {:.6}, gamma_certified {:.6}, \
+                         peak RSS {:.0} MiB",
                         row["seconds"].as_f64().unwrap_or(f64::NAN),
+                        row["synthesis_s"].as_f64().unwrap_or(f64::NAN),
                         row["gamma_opt"].as_f64().unwrap_or(f64::NAN),
                         row["gamma_certified"].as_f64().unwrap_or(f64::NAN),
                         row["peak_rss_kib"].as_f64().unwrap_or(0.0) / 1024.0
@@ -277,6 +490,38 @@ fn main() {
                     )
                 }
             );
+            if let (Some(py), true) = (python, plant_path.exists() && stopped.is_none()) {
+                let c = cvxpy_row(py, &plant_path, &row);
+                println!(
+                    "  cvxpy route (same plant file, right after): {}",
+                    if c["ok"].as_bool() == Some(true) {
+                        format!(
+                            "{:.2} s (Clarabel {:.2} s), gamma_opt {:.6}, peak RSS {:.0} MiB; \
+                             gamma relative difference {:.2e} ({}); ratio python/rust \
+                             (synthesis) {:.2}",
+                            c["seconds"].as_f64().unwrap_or(f64::NAN),
+                            c["clarabel_s"].as_f64().unwrap_or(f64::NAN),
+                            c["gamma_opt"].as_f64().unwrap_or(f64::NAN),
+                            c["peak_rss_kib"].as_f64().unwrap_or(0.0) / 1024.0,
+                            c["gamma_rel_diff"].as_f64().unwrap_or(f64::NAN),
+                            match c["gammas_agree"].as_bool() {
+                                Some(true) => "within 0.5 %",
+                                Some(false) => "DISAGREE by more than 0.5 %",
+                                None => "no Rust gamma",
+                            },
+                            c["ratio_python_over_rust"].as_f64().unwrap_or(f64::NAN)
+                        )
+                    } else {
+                        format!(
+                            "FAILED/STOPPED after {:.1} s: {} {}",
+                            c["wall_s"].as_f64().unwrap_or(f64::NAN),
+                            c["stopped"].as_str().unwrap_or(""),
+                            c["error"].as_str().unwrap_or("")
+                        )
+                    }
+                );
+                row["cvxpy"] = c;
+            }
             let failed = row["ok"].as_bool() != Some(true);
             rows.push(row);
             if failed && stopped.is_some() {
@@ -285,54 +530,60 @@ fn main() {
             }
         }
     }
-    // Growth exponents: time ~ states^a at fixed vertices, time ~ vertices^b at fixed modes.
-    let ok: Vec<&serde_json::Value> = rows.iter().filter(|r| r["ok"] == true).collect();
+    // Growth exponents: time ~ states^a at fixed vertices, time ~ vertices^b at fixed modes;
+    // for the cvxpy route too where it ran at two or more sizes.
     let mut fits = Vec::new();
-    for &p in &params {
-        let pts: Vec<(f64, f64)> = ok
-            .iter()
-            .filter(|r| r["params"] == p)
-            .map(|r| {
-                (
-                    r["states"].as_f64().unwrap(),
-                    r["seconds"].as_f64().unwrap(),
-                )
-            })
-            .collect();
-        if let Some(a) = slope(&pts) {
-            println!(
-                "{} vertices: time ~ states^{a:.2} ({} sizes)",
-                1 << p,
-                pts.len()
-            );
-            fits.push(serde_json::json!({"vertices": 1usize << p, "exponent_states": a}));
+    let routes: [(&str, fn(&serde_json::Value) -> Option<f64>); 2] = [
+        ("rust", |r| {
+            (r["ok"] == true).then(|| r["seconds"].as_f64()).flatten()
+        }),
+        ("cvxpy", |r| {
+            (r["cvxpy"]["ok"] == true)
+                .then(|| r["cvxpy"]["seconds"].as_f64())
+                .flatten()
+        }),
+    ];
+    for (route, time) in routes {
+        for &p in &params {
+            let pts: Vec<(f64, f64)> = rows
+                .iter()
+                .filter(|r| r["params"] == p)
+                .filter_map(|r| Some((r["states"].as_f64()?, time(r)?)))
+                .collect();
+            if let Some(a) = slope(&pts) {
+                println!(
+                    "{route}, {} vertices: time ~ states^{a:.2} ({} sizes)",
+                    1 << p,
+                    pts.len()
+                );
+                fits.push(serde_json::json!({
+                    "route": route, "vertices": 1usize << p, "exponent_states": a,
+                }));
+            }
         }
-    }
-    for &m in &modes {
-        let pts: Vec<(f64, f64)> = ok
-            .iter()
-            .filter(|r| r["modes"] == m)
-            .map(|r| {
-                (
-                    r["vertices"].as_f64().unwrap(),
-                    r["seconds"].as_f64().unwrap(),
-                )
-            })
-            .collect();
-        if let Some(b) = slope(&pts) {
-            println!("{m} modes: time ~ vertices^{b:.2} ({} sizes)", pts.len());
-            fits.push(serde_json::json!({"modes": m, "exponent_vertices": b}));
+        for &m in &modes {
+            let pts: Vec<(f64, f64)> = rows
+                .iter()
+                .filter(|r| r["modes"] == m)
+                .filter_map(|r| Some((r["vertices"].as_f64()?, time(r)?)))
+                .collect();
+            if let Some(b) = slope(&pts) {
+                println!(
+                    "{route}, {m} modes: time ~ vertices^{b:.2} ({} sizes)",
+                    pts.len()
+                );
+                fits.push(serde_json::json!({
+                    "route": route, "modes": m, "exponent_vertices": b,
+                }));
+            }
         }
     }
     let load_after = std::fs::read_to_string("/proc/loadavg").unwrap_or_default();
     println!("load average after the run: {}", load_after.trim());
     let out = serde_json::json!({
-        "rows": rows, "fits": fits,
+        "rows": rows, "fits": fits, "coordinates": coordinates(),
         "load_before": load.trim(), "load_after": load_after.trim(),
     });
-    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("target");
-    std::fs::create_dir_all(&dir).expect("target dir");
-    let path = dir.join("scaling.json");
     std::fs::write(&path, serde_json::to_string_pretty(&out).expect("json")).expect("write");
     println!("wrote {}", path.display());
 }

@@ -1,6 +1,7 @@
-"""Plot of benches/scaling.rs output (issue 17, item 4): synthesis + certificate time against
-the number of states (one line per vertex count) and against the vertex count (one line per
-mode count), log-log, with the fitted growth exponents in the legend.
+"""Plot of benches/scaling.rs output (issue 17, item 4): time against the number of states (one
+line per vertex count) and against the vertex count (one line per mode count), log-log, with
+the fitted growth exponents in the legend. Solid: Rust synthesis + certificate; dashed: the
+cvxpy + Clarabel decoupled route (synthesis only) where the run had `--cvxpy`.
 
 Usage: .venv/bin/python benches/scaling_plot.py target/scaling.json [OUT.png]
 """
@@ -13,32 +14,45 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
+ROUTES = {
+    "rust": ("o-", "Rust", lambda r: r["seconds"] if r.get("ok") else None),
+    "cvxpy": ("s--", "cvxpy", lambda r: (r.get("cvxpy") or {}).get("seconds")
+              if (r.get("cvxpy") or {}).get("ok") else None),
+}
+
+
+def fit(fits, route, key, value, exponent):
+    return next((f[exponent] for f in fits if f.get("route", "rust") == route
+                 and f.get(key) == value and exponent in f), None)
+
 
 def main() -> None:
     src = sys.argv[1]
     out = sys.argv[2] if len(sys.argv) > 2 else src.replace(".json", ".png")
     data = json.load(open(src))
-    rows = [r for r in data["rows"] if r.get("ok")]
     fits = data["fits"]
-    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(10, 4))
-    for v in sorted({r["vertices"] for r in rows}):
-        pts = sorted((r["states"], r["seconds"]) for r in rows if r["vertices"] == v)
-        a = next((f["exponent_states"] for f in fits if f.get("vertices") == v), None)
-        lab = f"{v} vertices" + (f" (slope {a:.2f})" if a is not None else "")
-        ax1.loglog(*zip(*pts), "o-", label=lab)
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4.5))
+    for route, (style, name, time) in ROUTES.items():
+        rows = [(r, time(r)) for r in data["rows"] if time(r) is not None]
+        for v in sorted({r["vertices"] for r, _ in rows}):
+            pts = sorted((r["states"], t) for r, t in rows if r["vertices"] == v)
+            a = fit(fits, route, "vertices", v, "exponent_states")
+            lab = f"{name}, {v} vertices" + (f" (slope {a:.2f})" if a is not None else "")
+            ax1.loglog(*zip(*pts), style, label=lab)
+        for m in sorted({r["modes"] for r, _ in rows}):
+            pts = sorted((r["vertices"], t) for r, t in rows if r["modes"] == m)
+            b = fit(fits, route, "modes", m, "exponent_vertices")
+            lab = f"{name}, {m} modes" + (f" (slope {b:.2f})" if b is not None else "")
+            ax2.loglog(*zip(*pts), style, label=lab)
     ax1.set_xlabel("states")
-    ax1.set_ylabel("synthesis + certificate time (s)")
-    ax1.legend()
+    ax1.set_ylabel("time (s): Rust synthesis + certificate, cvxpy synthesis")
+    ax1.legend(fontsize=7)
     ax1.grid(True, which="both", alpha=0.3)
-    for m in sorted({r["modes"] for r in rows}):
-        pts = sorted((r["vertices"], r["seconds"]) for r in rows if r["modes"] == m)
-        b = next((f["exponent_vertices"] for f in fits if f.get("modes") == m), None)
-        lab = f"{m} modes" + (f" (slope {b:.2f})" if b is not None else "")
-        ax2.loglog(*zip(*pts), "o-", label=lab)
     ax2.set_xlabel("vertices")
     ax2.legend(fontsize=7)
     ax2.grid(True, which="both", alpha=0.3)
-    fig.suptitle(f"load before/after: {data['load_before']} / {data['load_after']}", fontsize=8)
+    fig.suptitle(f"{data.get('coordinates', '')}; load before/after: {data['load_before']} / "
+                 f"{data['load_after']}", fontsize=8)
     fig.tight_layout()
     fig.savefig(out, dpi=120)
     print(f"wrote {out}")

@@ -5,6 +5,12 @@ plant read from the controller file the Rust run writes: its vertex `generalized
 matrices, in the synthesis coordinates). Not part of CI.
 
     .venv-with-cvxpy/bin/python benches/synth_baseline.py --method joint|decoupled [--runs 3]
+    .venv-with-cvxpy/bin/python benches/synth_baseline.py --plant PLANT.json
+
+With `--plant` (issue 17, item 4) the decoupled route runs once on a vertex-form plant file
+(docs/plant-file.md; the scaling benchmark `benches/scaling.rs --cvxpy` writes one per size and
+runs this right after its Rust synthesis), with the file's back-off, kappa and disk; the solve
+lines go to stderr and one JSON line (gamma_opt, time, Clarabel time, per solve) to stdout.
 
 Each run is one `hyperlpv synth` (the design file sets `method`) immediately followed by the
 Python route of the same method, so both see the same machine load. Per run it prints both
@@ -276,12 +282,60 @@ def spread(xs):
            f"{(max(xs) - min(xs)) / med * 100:.0f}%)"
 
 
+def plant_file_problem(path):
+    """Vertices and design of a vertex-form plant file (docs/plant-file.md §1-§2), in the
+    dictionaries `decoupled_route` takes; the defaults are the file's (§2)."""
+    f = json.load(open(path))
+    if f.get("format") != "hyperlpv-plant" or f.get("form") != "vertex":
+        raise ValueError(f"{path}: not a vertex-form hyperlpv-plant file")
+    syn = f.get("synthesis") or {}
+    if syn.get("method", "quadratic") != "quadratic":
+        raise ValueError(f"{path}: synthesis.method must be quadratic")
+    verts = [{k: mat(v) for k, v in pt.items() if k != "parameters"} for pt in f["points"]]
+    disk = (syn.get("pole_region") or {}).get("disk_radius_rad_s")
+    design = {"disk_radius_rad_s": disk, "backoff": syn.get("backoff_factor", 1.05) - 1.0,
+              "kappa": syn.get("kappa", 1e4)}
+    return verts, design
+
+
+def plant_main(path):
+    """One decoupled-route run on a plant file; one JSON line on stdout (module docs)."""
+    verts, design = plant_file_problem(path)
+    log = []
+    t0 = time.perf_counter()
+    row = {"route": "cvxpy + Clarabel, decoupled", "states": int(verts[0]["A"].shape[0]),
+           "vertices": len(verts)}
+    try:
+        g, gb, t, xv, yv, vals, gis = decoupled_route(verts, design, log)
+        ks, cond = reconstruct(verts, xv, yv, vals)
+        sa = max(closed_loop_abscissa(p, k) for p, k in zip(verts, ks))
+        row |= {"ok": bool(sa < 0.0), "gamma_opt": g, "gamma_backoff": gb, "gamma_i": gis,
+                "cond_m": cond, "closed_loop_max_re": sa}
+        if not sa < 0.0:
+            row["error"] = f"closed loop not stable (max Re {sa:e})"
+    except Exception as e:  # a solver status or a rejected vertex: reported, not swallowed
+        row |= {"ok": False, "error": f"{type(e).__name__}: {e}"}
+    row |= {"seconds": time.perf_counter() - t0, "clarabel_s": sum(r[4] for r in log),
+            "solves": [{"problem": n, "status": s, "iterations": i, "wall_s": w,
+                        "clarabel_s": c} for n, s, i, w, c in log]}
+    for name, status, iters, wall, st in log:
+        print(f"  cvxpy {name:<45} {status} in {iters} iterations, {wall:.2f} s "
+              f"(Clarabel {st:.2f} s)", file=sys.stderr)
+    print(json.dumps(row))
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--exe", default="target/release/hyperlpv")
-    ap.add_argument("--method", choices=["joint", "decoupled"], required=True)
+    ap.add_argument("--method", choices=["joint", "decoupled"])
     ap.add_argument("--runs", type=int, default=3)
+    ap.add_argument("--plant", help="a vertex-form plant file: one decoupled run on it")
     args = ap.parse_args()
+    if args.plant is not None:
+        plant_main(args.plant)
+        return
+    if args.method is None:
+        ap.error("the following arguments are required: --method")
     design_toml = os.path.join(tempfile.mkdtemp(), "design.toml")
     with open(design_toml, "w") as fh:
         fh.write(f'method = "{args.method}"\n')
