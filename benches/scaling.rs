@@ -4,7 +4,8 @@
 //! (`src/lpv/second_order.rs`).
 //!
 //! Run (never in CI; minutes to hours): `OPENBLAS_NUM_THREADS=1 cargo bench --bench scaling
-//! [-- --modes 1,2,4 --params 1,2] [--cvxpy .venv-with-cvxpy/bin/python] [--out FILE]`. Each
+//! [-- --modes 1,2,4 --params 1,2] [--cvxpy .venv-with-cvxpy/bin/python [--cvxpy-at 2x1,4x2]]
+//! [--out FILE]`. Each
 //! size runs in a child process (this binary with `--one MODES PARAMS`) so its peak RSS
 //! (VmHWM) is its own; a size is stopped when it passes 10 minutes or 16 GiB, and the larger
 //! sizes of that parameter count are then skipped. The table and the fitted growth exponents
@@ -51,13 +52,18 @@ use std::time::{Duration, Instant};
 use hyperlpv::interconnect::{FrozenPlant, GeneralizedPlant};
 use hyperlpv::lpv::second_order::SecondOrderLpv;
 use hyperlpv::lpv::ParameterBox;
+use hyperlpv::lti::StateSpace;
 use hyperlpv::plant_file::output::plant_point;
 use hyperlpv::plant_file::schema::{
     ChannelSpec, Form, MethodSpec, ParameterSpec, PlantFile, PoleRegionSpec, SynthesisSpec,
     PLANT_FORMAT, PLANT_FORMAT_VERSION,
 };
+use hyperlpv::synthesis::max_abs;
 use hyperlpv::synthesis::rate::Scaling;
-use hyperlpv::synthesis::{synthesize_and_certify, SynthesisOptions};
+use hyperlpv::synthesis::{
+    certify, closed_loop, synthesize, synthesize_and_certify, Certificate, CertifyOptions,
+    Synthesis, SynthesisOptions,
+};
 use nalgebra::DMatrix;
 
 const BETA_L: [f64; 8] = [4.730, 7.853, 10.996, 14.137, 17.279, 20.420, 23.562, 26.704];
@@ -67,6 +73,13 @@ const TIME_LIMIT: Duration = Duration::from_secs(600);
 const RSS_LIMIT_KIB: u64 = 16 * 1024 * 1024;
 /// Set (to anything) to run the plants in frequency-scaled modal coordinates (module docs).
 const SCALED_STATES_ENV: &str = "HYPERLPV_SCALING_SCALED_STATES";
+/// Set (to anything): certify the closed loops after a common Osborne balancing of their
+/// states (`certify_balanced`) instead of through `synthesize_and_certify` (docs/scaling.md §3).
+const CERT_BALANCE_ENV: &str = "HYPERLPV_SCALING_CERT_BALANCE";
+/// With `CERT_BALANCE_ENV`: `0` switches Clarabel's chordal decomposition off in the certificate.
+const CERT_CHORDAL_ENV: &str = "HYPERLPV_SCALING_CERT_CHORDAL";
+/// With `CERT_BALANCE_ENV`: print Clarabel's log of the certificate solve.
+const CERT_VERBOSE_ENV: &str = "HYPERLPV_SCALING_CERT_VERBOSE";
 /// `state` or `full`: balance the plant's states (and with `full` its u and y) before
 /// synthesis (`Balance`; issue 17, item 4).
 const BALANCE_ENV: &str = "HYPERLPV_SCALING_BALANCE";
@@ -250,6 +263,86 @@ fn vm_kib(pid: &str, key: &str) -> Option<u64> {
         .ok()
 }
 
+/// The vertex closed loops (w -> z) balanced by one diagonal power-of-two similarity common to
+/// all of them (Osborne's iteration of `Scaling::balance` on `[A B; C 0]` over the vertices), so
+/// that one P still certifies them all: `P = T^-T P~ T^-1` holds exactly in f64, and so do the
+/// vertex matrices of the check (every product scales by powers of two). Returns log2 of the
+/// smallest and largest entry of T too.
+fn balanced_loops(cls: &[StateSpace]) -> (Vec<StateSpace>, [f64; 2]) {
+    let as_plant = |c: &StateSpace| FrozenPlant {
+        a: c.a.clone(),
+        b1: c.b.clone(),
+        b2: DMatrix::zeros(c.nx(), 1),
+        c1: c.c.clone(),
+        c2: DMatrix::zeros(1, c.nx()),
+        d11: c.d.clone(),
+        d12: DMatrix::zeros(c.ny(), 1),
+        d21: DMatrix::zeros(1, c.nu()),
+        d22: DMatrix::zeros(1, 1),
+    };
+    let plants: Vec<FrozenPlant> = cls.iter().map(as_plant).collect();
+    let mut s = Scaling::balance(&plants);
+    s.input
+        .iter_mut()
+        .chain(s.output.iter_mut())
+        .for_each(|v| *v = 1.0);
+    let lg: Vec<f64> = s.state.iter().map(|t| t.log2()).collect();
+    let range = [
+        lg.iter().copied().fold(f64::INFINITY, f64::min),
+        lg.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+    ];
+    let out = plants
+        .iter()
+        .map(|p| {
+            let q = s.plant(p);
+            StateSpace::new(q.a, q.b1, q.c1, q.d11).expect("balanced closed loop")
+        })
+        .collect();
+    (out, range)
+}
+
+/// `synthesize`, then the certificate of `certify` on the balanced vertex closed loops
+/// (`balanced_loops`); the bench's stand-in for `synthesize_and_certify` under
+/// `CERT_BALANCE_ENV` (the product route is not changed here, docs/scaling.md §5).
+fn certify_balanced(
+    p: &GeneralizedPlant,
+    opts: &SynthesisOptions,
+    log: &mut dyn FnMut(&str),
+) -> hyperlpv::Result<(Synthesis, Certificate, [f64; 2])> {
+    let syn = synthesize(p, opts, log)?;
+    let cls = (0..p.vertices.len())
+        .map(|i| closed_loop(&p.vertex_matrices(i), &syn.controller.vertices[i]))
+        .collect::<hyperlpv::Result<Vec<_>>>()?;
+    if let Some(i) = cls.iter().position(|c| !c.is_stable(0.0)) {
+        return Err(hyperlpv::Error::numerical(
+            "scaling bench",
+            format!("reconstructed closed loop at vertex {i} is not stable"),
+        ));
+    }
+    log("certificate: solving (balanced closed loops)");
+    let (bal, range) = balanced_loops(&cls);
+    let big = |l: &[StateSpace]| l.iter().map(|c| max_abs(&c.a)).fold(0.0, f64::max);
+    eprintln!(
+        "  closed loops: max |A_cl| {:.3e} (balanced: {:.3e}, log2 T in {range:?}), cond(M) {:.3e}",
+        big(&cls),
+        big(&bal),
+        syn.cond_m
+    );
+    let mut sdp = opts.sdp;
+    // Diagnosis of the 8 x 3 certificate (docs/scaling.md §3): chordal decomposition off, and
+    // Clarabel's log on (run the child `--one M P` directly to see it).
+    sdp.chordal = std::env::var(CERT_CHORDAL_ENV).as_deref() != Ok("0");
+    sdp.verbose = std::env::var_os(CERT_VERBOSE_ENV).is_some();
+    let cert = certify(
+        &bal,
+        &CertifyOptions {
+            sdp,
+            ..CertifyOptions::default()
+        },
+    )?;
+    Ok((syn, cert, range))
+}
+
 /// The coordinates the plants run in, for the table (module docs).
 fn coordinates() -> String {
     let base = if std::env::var_os(SCALED_STATES_ENV).is_some() {
@@ -257,10 +350,20 @@ fn coordinates() -> String {
     } else {
         "[q; q']"
     };
-    match balance_mode() {
+    let base = match balance_mode() {
         Balance::None => base.to_string(),
         Balance::State => format!("{base}, Osborne state balancing"),
         Balance::Full => format!("{base}, Osborne state + u/y balancing"),
+    };
+    if std::env::var_os(CERT_BALANCE_ENV).is_some() {
+        let chordal = if std::env::var(CERT_CHORDAL_ENV).as_deref() == Ok("0") {
+            ", chordal decomposition off"
+        } else {
+            ""
+        };
+        format!("{base}, certificate on balanced closed loops{chordal}")
+    } else {
+        base
     }
 }
 
@@ -281,37 +384,48 @@ fn one(modes: usize, params: usize, plant_out: Option<&str>) {
     // The synthesis time, without the certificate: the time of the log line that starts it
     // (the same cut as benches/synth_baseline.py makes for `hyperlpv synth`).
     let mut synthesis_s = None;
-    let r = synthesize_and_certify(&p, &opts, &mut |l: &str| {
+    let mut log = |l: &str| {
         if l.starts_with("certificate: solving") {
             synthesis_s = Some(t0.elapsed().as_secs_f64());
         }
-    });
+    };
+    let cert_balance = std::env::var_os(CERT_BALANCE_ENV).is_some();
+    let r = if cert_balance {
+        certify_balanced(&p, &opts, &mut log).map(|(s, c, t)| (s, c, Some(t)))
+    } else {
+        synthesize_and_certify(&p, &opts, &mut log).map(|d| (d.synthesis, d.certificate, None))
+    };
     let total = t0.elapsed().as_secs_f64();
     let hwm = vm_kib("self", "VmHWM:").unwrap_or(0);
     let head = serde_json::json!({
         "modes": modes, "params": params, "states": 2 * modes,
         "vertices": 1usize << params, "seconds": total, "synthesis_s": synthesis_s,
         "coordinates": coordinates(), "balance_t_log2": t_log2, "peak_rss_kib": hwm,
+        "certificate_on_balanced_loops": cert_balance,
     });
     let mut out = head.as_object().expect("object").clone();
     match r {
-        Ok(d) => {
-            let solves: Vec<_> = d
-                .synthesis
+        Ok((syn, cert, loop_t_log2)) => {
+            let solves: Vec<_> = syn
                 .solves
                 .iter()
-                .chain(std::iter::once(&d.certificate.solve))
+                .chain(std::iter::once(&cert.solve))
                 .map(|s| {
                     serde_json::json!({
                         "problem": s.problem, "status": s.status.to_string(),
                         "iterations": s.iterations, "solve_s": s.solve_time_s,
                         "setup_s": s.setup_time_s, "vars": s.n_vars, "rows": s.n_rows,
+                        "first_attempt": s.first_attempt.map(|(st, it)| format!("{st} after {it}")),
                     })
                 })
                 .collect();
             out.insert("ok".into(), true.into());
-            out.insert("gamma_opt".into(), d.synthesis.gamma_opt.into());
-            out.insert("gamma_certified".into(), d.certificate.gamma.into());
+            out.insert("gamma_opt".into(), syn.gamma_opt.into());
+            out.insert("gamma_certified".into(), cert.gamma.into());
+            out.insert("cond_m".into(), syn.cond_m.into());
+            out.insert("certificate_min_slack".into(), cert.min_slack().into());
+            out.insert("certificate_strict_slack".into(), cert.strict_slack.into());
+            out.insert("closed_loop_t_log2".into(), loop_t_log2.into());
             out.insert("solves".into(), solves.into());
         }
         Err(e) => {
@@ -438,6 +552,17 @@ fn main() {
     let modes = list(&args, "--modes", &[1, 2, 3, 4, 5, 6, 7, 8]);
     let params = list(&args, "--params", &[1, 2, 3]);
     let python = arg(&args, "--cvxpy");
+    // `--cvxpy-at 2x1,4x2,6x2`: the sizes (MODESxPARAMS) the cvxpy route runs at (default all).
+    let cvxpy_at: Option<Vec<(usize, usize)>> = arg(&args, "--cvxpy-at").map(|v| {
+        v.split(',')
+            .map(|s| {
+                let (m, p) = s
+                    .split_once('x')
+                    .expect("--cvxpy-at takes MODESxPARAMS,...");
+                (m.parse().expect("modes"), p.parse().expect("params"))
+            })
+            .collect()
+    });
     let target = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("target");
     std::fs::create_dir_all(&target).expect("target dir");
     let path = arg(&args, "--out").map_or_else(|| target.join("scaling.json"), Into::into);
@@ -455,6 +580,7 @@ fn main() {
             let plant_path = target.join(format!("scaling_plant_{m}x{p}.json"));
             let mut cmd = std::process::Command::new(&exe);
             cmd.args(["--one", &m.to_string(), &p.to_string()]);
+            let python = python.filter(|_| cvxpy_at.as_ref().is_none_or(|v| v.contains(&(m, p))));
             if python.is_some() {
                 cmd.arg("--plant-out").arg(&plant_path);
             }
