@@ -436,6 +436,9 @@ fn one(modes: usize, params: usize, plant_out: Option<&str>) {
     println!("{}", serde_json::Value::Object(out));
 }
 
+/// The time of one route in a bench row (None where it did not finish).
+type RowTime = fn(&serde_json::Value) -> Option<f64>;
+
 /// Least-squares slope of log y against log x.
 fn slope(pts: &[(f64, f64)]) -> Option<f64> {
     if pts.len() < 2 {
@@ -659,7 +662,7 @@ fn main() {
     // Growth exponents: time ~ states^a at fixed vertices, time ~ vertices^b at fixed modes;
     // for the cvxpy route too where it ran at two or more sizes.
     let mut fits = Vec::new();
-    let routes: [(&str, fn(&serde_json::Value) -> Option<f64>); 2] = [
+    let routes: [(&str, RowTime); 2] = [
         ("rust", |r| {
             (r["ok"] == true).then(|| r["seconds"].as_f64()).flatten()
         }),
