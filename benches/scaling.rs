@@ -715,4 +715,17 @@ fn main() {
     });
     std::fs::write(&path, serde_json::to_string_pretty(&out).expect("json")).expect("write");
     println!("wrote {}", path.display());
+    // Both routes solve the same problem: a gamma_opt disagreement fails the run.
+    let disagree: Vec<String> = rows
+        .iter()
+        .filter(|r| r["cvxpy"]["gammas_agree"] == false)
+        .map(|r| format!("{} x {}", r["modes"], r["params"]))
+        .collect();
+    if !disagree.is_empty() {
+        eprintln!(
+            "FAIL: Rust and cvxpy gamma_opt differ by more than 0.5 % at {}",
+            disagree.join(", ")
+        );
+        std::process::exit(1);
+    }
 }
