@@ -80,6 +80,9 @@ const CERT_BALANCE_ENV: &str = "HYPERLPV_SCALING_CERT_BALANCE";
 const CERT_CHORDAL_ENV: &str = "HYPERLPV_SCALING_CERT_CHORDAL";
 /// With `CERT_BALANCE_ENV`: print Clarabel's log of the certificate solve.
 const CERT_VERBOSE_ENV: &str = "HYPERLPV_SCALING_CERT_VERBOSE";
+/// With `CERT_BALANCE_ENV`: write the vertex closed loops (w -> z, before balancing) to this
+/// JSON file, for a certificate outside Rust (docs/scaling.md §3).
+const LOOPS_OUT_ENV: &str = "HYPERLPV_SCALING_LOOPS_OUT";
 /// `state` or `full`: balance the plant's states (and with `full` its u and y) before
 /// synthesis (`Balance`; issue 17, item 4).
 const BALANCE_ENV: &str = "HYPERLPV_SCALING_BALANCE";
@@ -321,6 +324,19 @@ fn certify_balanced(
     }
     log("certificate: solving (balanced closed loops)");
     let (bal, range) = balanced_loops(&cls);
+    if let Some(path) = std::env::var_os(LOOPS_OUT_ENV) {
+        let rows = |m: &DMatrix<f64>| {
+            (0..m.nrows())
+                .map(|i| m.row(i).iter().copied().collect::<Vec<f64>>())
+                .collect::<Vec<_>>()
+        };
+        let loops: Vec<_> = cls
+            .iter()
+            .map(|c| serde_json::json!({"A": rows(&c.a), "B": rows(&c.b), "C": rows(&c.c), "D": rows(&c.d)}))
+            .collect();
+        std::fs::write(path, serde_json::json!({ "loops": loops }).to_string())
+            .expect("write the closed loops");
+    }
     let big = |l: &[StateSpace]| l.iter().map(|c| max_abs(&c.a)).fold(0.0, f64::max);
     eprintln!(
         "  closed loops: max |A_cl| {:.3e} (balanced: {:.3e}, log2 T in {range:?}), cond(M) {:.3e}",
