@@ -44,7 +44,12 @@
 //! coordinates) are balanced before synthesis by the diagonal power-of-two similarity of
 //! `synthesis::rate::Scaling::balance` (Osborne's iteration on `[A B; C 0]` over all vertices;
 //! `full` also scales u and y): the same w -> z problem, so the same gamma, in better-conditioned
-//! coordinates (docs/scaling.md §3).
+//! coordinates (docs/scaling.md §3). Diagnosis of the 8 x 3 certificate (docs/scaling.md §3):
+//! `HYPERLPV_SCALING_CERT_BALANCE=1` certifies the closed loops after a common Osborne balancing
+//! (`certify_balanced`, in place of `synthesize_and_certify`), with
+//! `HYPERLPV_SCALING_CERT_CHORDAL=0` (chordal decomposition off), `HYPERLPV_SCALING_CERT_VERBOSE`
+//! (Clarabel's log; run the child `--one M P` directly) and `HYPERLPV_SCALING_LOOPS_OUT=FILE`
+//! (the closed loops for `benches/scaling_cert_probe.py`).
 
 use std::io::BufRead;
 use std::time::{Duration, Instant};
