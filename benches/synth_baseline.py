@@ -195,6 +195,17 @@ def closed_loop_abscissa(p, k):
     return float(np.linalg.eigvals(acl).real.max())
 
 
+def closed_loop(p, k):
+    """The closed loop w -> z of plant p (D22 = 0) and controller k (lti::lft_lower)."""
+    ak, bk, ck, dk = k
+    A, B1, B2, C1, C2 = p["A"], p["B1"], p["B2"], p["C1"], p["C2"]
+    D11, D12, D21 = p["D11"], p["D12"], p["D21"]
+    return {"A": np.block([[A + B2 @ dk @ C2, B2 @ ck], [bk @ C2, ak]]),
+            "B": np.vstack([B1 + B2 @ dk @ D21, bk @ D21]),
+            "C": np.hstack([C1 + D12 @ dk @ C2, D12 @ ck]),
+            "D": D11 + D12 @ dk @ D21}
+
+
 def joint_route(vertices, design, log):
     """gamma minimization and back-off in the joint change of variables with the disk."""
     n = vertices[0]["A"].shape[0]
@@ -271,9 +282,13 @@ def run_rust(exe, method, design_toml):
         sys.exit(1)
     m = re.search(r"\[\s*([0-9.]+) s\] certificate: solving", res.stderr)
     t_syn = float(m.group(1))
+    m = re.search(r"\[\s*([0-9.]+) s\] certificate: gamma_certified", res.stderr)
+    t_cert = float(m.group(1))
+    m = re.search(r"gamma_certified \(closed-loop LMI, checked\)\s+([0-9.]+)", res.stdout)
+    gamma_cert = float(m.group(1)) if m else float("nan")
     clarabel = sum(float(x) for x in re.findall(
-        r"solver: (?!certificate).*? in \d+ iterations, ([0-9.]+) s", res.stdout))
-    return json.load(open(out)), wall, t_syn, clarabel
+        r"solver: (?!certificate|fmu_).*? in \d+ iterations, ([0-9.]+) s", res.stdout))
+    return json.load(open(out)), wall, t_syn, clarabel, (t_cert, gamma_cert)
 
 
 def spread(xs):
@@ -330,6 +345,10 @@ def main():
     ap.add_argument("--method", choices=["joint", "decoupled"])
     ap.add_argument("--runs", type=int, default=3)
     ap.add_argument("--plant", help="a vertex-form plant file: one decoupled run on it")
+    ap.add_argument("--certificate", action="store_true",
+                    help="also solve the closed-loop certificate SDP of docs/synthesis.md §7 "
+                         "on the cvxpy route's controllers (benches/scaling_cert_probe.py) and "
+                         "compare with Rust's time up to its certificate line")
     args = ap.parse_args()
     if args.plant is not None:
         plant_main(args.plant)
@@ -341,9 +360,11 @@ def main():
         fh.write(f'method = "{args.method}"\n')
     route = joint_route if args.method == "joint" else decoupled_route
     rows = []
+    rows_cert = []
     for run in range(args.runs):
         load = os.getloadavg()[0]
-        f, t_rust_wall, t_rust, rust_clarabel = run_rust(args.exe, args.method, design_toml)
+        f, t_rust_wall, t_rust, rust_clarabel, (t_rust_cert, gr) = run_rust(
+            args.exe, args.method, design_toml)
         verts = [{k: mat(v) for k, v in vx["generalized_plant"].items()} for vx in f["vertices"]]
         log = []
         t0 = time.perf_counter()
@@ -368,6 +389,15 @@ def main():
         if not rel <= 5e-3:
             print("  FAIL: gammas differ by more than 0.5%", file=sys.stderr)
             sys.exit(1)
+        if args.certificate:
+            from scaling_cert_probe import certificate
+            loops = [closed_loop(p, k) for p, k in zip(verts, ks)]
+            status, gc, iters, t_cert = certificate(loops)
+            print(f"  cvxpy certificate: {status} in {iters} iterations, gamma {gc:.6f} (not "
+                  f"checked in f64), {t_cert:.2f} s; rust gamma_certified {gr:.6f}; with the "
+                  f"certificate: python {t_py + t_cert:.2f} s, rust {t_rust_cert:.2f} s, ratio "
+                  f"{(t_py + t_cert) / t_rust_cert:.2f}")
+            rows_cert.append((t_py + t_cert) / t_rust_cert)
         if not sa < 0.0:
             print("  FAIL: the cvxpy route's closed loop is not stable", file=sys.stderr)
             sys.exit(1)
@@ -378,6 +408,8 @@ def main():
     print(f"  rust end to end      {spread(cols[3])} s")
     print(f"  python synthesis     {spread(cols[1])} s")
     print(f"  ratio python/rust    {spread(cols[2])}")
+    if rows_cert:
+        print(f"  ratio with the certificate on both sides {spread(rows_cert)}")
     print(f"  Clarabel only: rust {spread(cols[4])} s, python {spread(cols[5])} s")
     print("  uptime:", subprocess.run(["uptime"], capture_output=True, text=True).stdout.strip())
 

@@ -473,18 +473,22 @@ mod tests {
     }
 
     /// Negative case: a destabilizing modification of the controller (its state matrix
-    /// shifted by +100 I, which puts closed-loop poles in the right half-plane) is refused by the stored certificate's re-check (naming a
-    /// vertex), and the search on the modified file finds no certificate.
+    /// shifted by +100 I, which puts closed-loop poles in the right half-plane) is refused by
+    /// the certificate's re-check (naming a vertex), and the search on the modified file finds
+    /// no certificate. The certificate is the uncertain box's (stored in a synthesized file,
+    /// so no SDP here): the nominal box's 2-vertex SDP ends NumericalError for the default
+    /// design since the explicit vertex controllers (docs/synthesis.md §5.1), while the
+    /// uncertain box, the one the FMU ships, certifies.
     #[test]
     fn destabilized_controller_is_refused() {
-        let (file, c) = certified(PhysicalBox::Nominal);
+        let (file, c) = certified(PhysicalBox::Uncertain);
         let mut bad = file.clone();
         for v in &mut bad.vertices {
             for (i, row) in v.controller.A.iter_mut().enumerate() {
                 row[i] += 100.0;
             }
         }
-        let l = physical_loop_vertices(&bad, PhysicalBox::Nominal).unwrap();
+        let l = physical_loop_vertices(&bad, PhysicalBox::Uncertain).unwrap();
         let unstable = l
             .vertices
             .iter()
