@@ -198,8 +198,15 @@ fn balanced(corners: Vec<FrozenPlant>, mode: Balance) -> (Vec<FrozenPlant>, [f64
     if mode == Balance::None {
         return (corners, [0.0, 0.0]);
     }
-    let mut s = Scaling::balance(&corners);
-    if mode == Balance::State {
+    let (s, range) = osborne(&corners, mode == Balance::State);
+    (corners.iter().map(|p| s.plant(p)).collect(), range)
+}
+
+/// `Scaling::balance` of `plants` (with the u and y scalings reset to 1 when `state_only`) and
+/// log2 of the smallest and largest entry of its state scaling T.
+fn osborne(plants: &[FrozenPlant], state_only: bool) -> (Scaling, [f64; 2]) {
+    let mut s = Scaling::balance(plants);
+    if state_only {
         s.input
             .iter_mut()
             .chain(s.output.iter_mut())
@@ -210,7 +217,7 @@ fn balanced(corners: Vec<FrozenPlant>, mode: Balance) -> (Vec<FrozenPlant>, [f64
         lg.iter().copied().fold(f64::INFINITY, f64::min),
         lg.iter().copied().fold(f64::NEG_INFINITY, f64::max),
     ];
-    (corners.iter().map(|p| s.plant(p)).collect(), range)
+    (s, range)
 }
 
 /// The vertex plants as a plant file (docs/plant-file.md, vertex form, quadratic method) with
@@ -289,16 +296,7 @@ fn balanced_loops(cls: &[StateSpace]) -> (Vec<StateSpace>, [f64; 2]) {
         d22: DMatrix::zeros(1, 1),
     };
     let plants: Vec<FrozenPlant> = cls.iter().map(as_plant).collect();
-    let mut s = Scaling::balance(&plants);
-    s.input
-        .iter_mut()
-        .chain(s.output.iter_mut())
-        .for_each(|v| *v = 1.0);
-    let lg: Vec<f64> = s.state.iter().map(|t| t.log2()).collect();
-    let range = [
-        lg.iter().copied().fold(f64::INFINITY, f64::min),
-        lg.iter().copied().fold(f64::NEG_INFINITY, f64::max),
-    ];
+    let (s, range) = osborne(&plants, true);
     let out = plants
         .iter()
         .map(|p| {

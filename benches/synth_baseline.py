@@ -47,6 +47,8 @@ import time
 import numpy as np
 import cvxpy as cp
 
+from scaling_cert_probe import certificate  # the same certificate SDP (benches/)
+
 MARGIN = 1e-8  # SynthesisOptions::margin, strictness margin of every synthesis LMI
 ACCEPT = 1e-4  # a vertex gamma_i is accepted at gamma_b (1 + ACCEPT) (backoff::vertex_problems)
 
@@ -187,14 +189,6 @@ def reconstruct(vertices, X, Y, vals):
     return ks, float(np.sqrt(s.max() / s.min()))
 
 
-def closed_loop_abscissa(p, k):
-    """max Re of the closed loop of plant p (D22 = 0) and controller k (lft_lower)."""
-    ak, bk, ck, dk = k
-    A, B2, C2 = p["A"], p["B2"], p["C2"]
-    acl = np.block([[A + B2 @ dk @ C2, B2 @ ck], [bk @ C2, ak]])
-    return float(np.linalg.eigvals(acl).real.max())
-
-
 def closed_loop(p, k):
     """The closed loop w -> z of plant p (D22 = 0) and controller k (lti::lft_lower)."""
     ak, bk, ck, dk = k
@@ -204,6 +198,11 @@ def closed_loop(p, k):
             "B": np.vstack([B1 + B2 @ dk @ D21, bk @ D21]),
             "C": np.hstack([C1 + D12 @ dk @ C2, D12 @ ck]),
             "D": D11 + D12 @ dk @ D21}
+
+
+def closed_loop_abscissa(p, k):
+    """max Re of the closed loop of plant p (D22 = 0) and controller k (lft_lower)."""
+    return float(np.linalg.eigvals(closed_loop(p, k)["A"]).real.max())
 
 
 def joint_route(vertices, design, log):
@@ -390,7 +389,6 @@ def main():
             print("  FAIL: gammas differ by more than 0.5%", file=sys.stderr)
             sys.exit(1)
         if args.certificate:
-            from scaling_cert_probe import certificate
             loops = [closed_loop(p, k) for p, k in zip(verts, ks)]
             status, gc, iters, t_cert = certificate(loops)
             print(f"  cvxpy certificate: {status} in {iters} iterations, gamma {gc:.6f} (not "

@@ -17,8 +17,8 @@ use crate::lti::linalg::sym;
 use crate::sdp::{AffineMat, Sdp, SdpSolution};
 
 /// A vertex problem's gamma_i is accepted up to `gamma_backoff (1 + VERTEX_ACCEPT)`; the
-/// explicit formula is evaluated at that gamma (docs/synthesis.md §5.1).
-pub const VERTEX_ACCEPT: f64 = 1e-4;
+/// explicit formula is tried at that gamma first (docs/synthesis.md §5.1).
+const VERTEX_ACCEPT: f64 = 1e-4;
 
 /// The relative gammas above `gamma_backoff` at which the explicit vertex formula is tried, in
 /// order (docs/synthesis.md §5.1).

@@ -58,7 +58,7 @@ pub struct Certificate {
     pub strict_slack: Option<f64>,
     /// Solver report of the accepted certificate SDP solve; `None` when `P` came from elsewhere
     /// and only the f64 checks ran (a `P` derived from the D-K scaled certificate,
-    /// docs/synthesis.md §12.2).
+    /// docs/synthesis.md §12.7).
     pub solve: Option<SolveReport>,
     /// Where `P` came from (printed with the number).
     pub source: String,

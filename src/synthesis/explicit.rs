@@ -23,17 +23,19 @@
 //! ```
 //!
 //! for any `rho` that makes `Phi` positive definite. The pole-region (disk) LMI is affine in
-//! the same `Theta` and is NOT part of the formula, so every candidate is checked in f64 against
-//! both LMIs with the rounding allowance of docs/synthesis.md §7.1; a vertex whose candidates all
-//! fail goes to the SDP (the caller's fallback).
+//! the same `Theta` and is NOT part of the formula, so every candidate is evaluated in f64 in
+//! both LMIs and accepted when both are negative definite (the acceptance of the SDP route,
+//! whose solver reports feasibility; the closed-loop certificate that follows applies the
+//! rounding allowance of docs/synthesis.md §7.1); a vertex whose candidates all fail goes to
+//! the SDP (the caller's fallback).
 
 use nalgebra::DMatrix;
 
 use super::backoff::VertexValues;
 use crate::error::{Error, Result};
 use crate::interconnect::{GeneralizedPlant, VaryingBlocks};
-use crate::lti::linalg::sym;
-use crate::lti::rounding::{frobenius, Definiteness, DefinitenessCheck};
+use crate::lti::linalg::{eig_range, sym};
+use crate::lti::rounding::frobenius;
 
 /// The multiples of the smallest admissible `rho` that are tried, in order.
 const RHO_FACTORS: [f64; 4] = [2.0, 10.0, 1e2, 1e3];
@@ -54,10 +56,11 @@ impl AffineLmi {
         (&self.psi + &g + g.transpose(), terms)
     }
 
-    /// The f64 check `Psi + He(Gamma Theta Lambda) < 0` (docs/synthesis.md §7.1).
-    fn check(&self, theta: &DMatrix<f64>) -> DefinitenessCheck {
-        let (m, terms) = self.at(theta);
-        DefinitenessCheck::of(&m, Definiteness::Negative, terms)
+    /// How far `Psi + He(Gamma Theta Lambda)` lies below zero relative to `||Psi||_F`: its
+    /// largest eigenvalue in f64, negated and divided by `||Psi||_F` (> 0: negative definite).
+    fn depth(&self, theta: &DMatrix<f64>) -> f64 {
+        let (m, _) = self.at(theta);
+        -eig_range(&sym(&m)).1 / frobenius(&self.psi).max(1e-300)
     }
 }
 
@@ -204,7 +207,8 @@ fn central_solution(lmi: &AffineLmi, rho: f64) -> Option<DMatrix<f64>> {
 
 /// The explicit controller variables of vertex `i` at `gamma` with `X, Y` fixed (module docs),
 /// or `None` when no candidate passes both f64 checks (the caller then solves the SDP).
-/// Returns the values and the smallest slack (bounded-real, disk) of the accepted candidate.
+/// Returns the values and the accepted candidate's smaller relative depth (bounded-real, disk;
+/// [`AffineLmi::depth`]).
 pub fn vertex_values(
     p: &GeneralizedPlant,
     i: usize,
@@ -232,15 +236,10 @@ pub fn vertex_values(
         if !theta.iter().all(|t| t.is_finite()) {
             continue;
         }
-        let c1 = br.check(&theta);
-        // Relative depth below zero: the SDP route's own acceptance is its solver's
-        // feasibility, not the rounding allowance (module docs); the closed-loop certificate
-        // that follows is checked with the allowance.
-        let depth =
-            |c: &DefinitenessCheck, l: &AffineLmi| -c.extreme_eig / frobenius(&l.psi).max(1e-300);
+        // negative definite in f64, not the rounding allowance (module docs)
         let slack = match &dk {
-            Some(d) => depth(&c1, &br).min(depth(&d.check(&theta), d)),
-            None => depth(&c1, &br),
+            Some(d) => br.depth(&theta).min(d.depth(&theta)),
+            None => br.depth(&theta),
         };
         if slack > 0.0 && best.as_ref().is_none_or(|b| slack > b.1) {
             best = Some((theta, slack));
@@ -266,6 +265,7 @@ mod tests {
     use super::*;
     use crate::interconnect::FrozenPlant;
     use crate::lpv::ParameterBox;
+    use crate::lti::rounding::{Definiteness, DefinitenessCheck};
     use crate::sdp::{AffineMat, Sdp};
     use crate::synthesis::lmis::{cov_problem, vertex_vars};
     use crate::synthesis::SynthesisOptions;
@@ -351,7 +351,7 @@ mod tests {
                     .zip(&checks)
             {
                 let (m, terms) = lmi.at(&theta);
-                let hi = crate::lti::linalg::eig_range(&m).1;
+                let hi = eig_range(&m).1;
                 assert!(
                     (hi - extreme).abs() <= 1e-12 * terms,
                     "{name}: affine form {hi} vs SDP assembly {extreme}"
@@ -377,7 +377,8 @@ mod tests {
             let r0 = rho_min(&lmi).expect("projection condition holds");
             for f in RHO_FACTORS {
                 let t = central_solution(&lmi, r0 * f).expect("Phi > 0 above rho_min");
-                let c = lmi.check(&t);
+                let (m, terms) = lmi.at(&t);
+                let c = DefinitenessCheck::of(&m, Definiteness::Negative, terms);
                 assert!(
                     c.passes(),
                     "rho = {f} rho_min: largest eigenvalue {:e}",
