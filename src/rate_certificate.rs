@@ -28,7 +28,7 @@ use crate::controller::{from_rows, to_rows, Rows};
 use crate::error::{Error, Result};
 use crate::lti::bounded_real::{bounded_real_matrix, bounded_real_terms};
 use crate::lti::rounding::{frobenius, Definiteness, DefinitenessCheck, ROUNDING_FACTOR};
-use crate::lti::StateSpace;
+use crate::lti::{scale_states, StateSpace};
 
 /// The margin of one check: `P(T_j) > 0` (`rate` absent) or the rate-bounded bounded-real
 /// matrix `< 0` at `rate`.
@@ -87,7 +87,17 @@ pub struct RateBoundedCertificate {
     pub margins: Vec<PointMargin>,
     /// The constant of the allowances ([`ROUNDING_FACTOR`]).
     pub rounding_factor: f64,
+    /// The check coordinates `x = T z`, `T = diag(check_scaling)` (exact powers of two; empty:
+    /// `T = I`): every check runs on `T^-1 A T, T^-1 B, C T` with `T P T`, a congruence that is
+    /// exact in f64, so the signs are those in the file's coordinates while the allowances are
+    /// not inflated by a badly scaled loop (docs/synthesis.md §13.7).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub check_scaling: Vec<f64>,
 }
+
+/// The largest `|log2|` of a check-scaling entry (keeps `T P T` far from overflow and
+/// subnormals, so the scaling stays exact).
+const MAX_SCALING_EXPONENT: i32 = 64;
 
 /// The closed-loop `P_k` of a rate-free design (docs/synthesis.md §13.3 with `Y` constant,
 /// `M = s I`, `N = (I - X Y)/s`): the constant term
@@ -237,6 +247,30 @@ impl RateBoundedCertificate {
         e
     }
 
+    /// `T P_k T` and the loops `T^-1 A T, T^-1 B, C T` (unchanged without a check scaling).
+    fn in_check_coordinates(
+        &self,
+        pk: &[DMatrix<f64>],
+        systems: &[StateSpace],
+    ) -> (Vec<DMatrix<f64>>, Vec<StateSpace>) {
+        let t = &self.check_scaling;
+        if t.is_empty() {
+            return (pk.to_vec(), systems.to_vec());
+        }
+        let pk = pk
+            .iter()
+            .map(|p| DMatrix::from_fn(p.nrows(), p.ncols(), |r, c| t[r] * p[(r, c)] * t[c]))
+            .collect();
+        (pk, systems.iter().map(|s| scale_states(s, t)).collect())
+    }
+
+    /// The certificate checked in the coordinates `x = T z` (see
+    /// [`RateBoundedCertificate::check_scaling`]).
+    pub fn with_check_scaling(mut self, check_scaling: Vec<f64>) -> Self {
+        self.check_scaling = check_scaling;
+        self
+    }
+
     /// Every check on the loops `systems` (one per grid point at `points`), in the stored order.
     fn compute(
         &self,
@@ -244,9 +278,11 @@ impl RateBoundedCertificate {
         points: &[f64],
         systems: &[StateSpace],
     ) -> Vec<PointMargin> {
+        let (pk, systems) = self.in_check_coordinates(pk, systems);
+        let pk = &pk[..];
         let mut p_checks = Vec::new();
         let mut lmi = Vec::new();
-        for (j, (&theta, s)) in points.iter().zip(systems).enumerate() {
+        for (j, (&theta, s)) in points.iter().zip(&systems).enumerate() {
             let e = self.evaluate(pk, theta, 0.0);
             let c = DefinitenessCheck::of(&e.p, Definiteness::Positive, e.p_terms);
             p_checks.push(PointMargin {
@@ -276,6 +312,30 @@ impl RateBoundedCertificate {
     }
 
     fn validate_systems(&self, n: usize, points: &[f64], systems: &[StateSpace]) -> Result<()> {
+        if !self.check_scaling.is_empty() {
+            if self.check_scaling.len() != n {
+                return Err(Error::dimension(
+                    self.field("check_scaling"),
+                    format!("{n} (one per closed-loop state) or none"),
+                    self.check_scaling.len(),
+                ));
+            }
+            if let Some(x) = self.check_scaling.iter().find(|&&x| {
+                let e = x.log2().round();
+                !(x.is_finite()
+                    && x > 0.0
+                    && e.abs() <= MAX_SCALING_EXPONENT as f64
+                    && x == 2f64.powi(e as i32))
+            }) {
+                return Err(self.refuse(
+                    "check_scaling",
+                    format!(
+                        "every entry must be a power of two between 2^-{MAX_SCALING_EXPONENT} and \
+                         2^{MAX_SCALING_EXPONENT} (an exact congruence), got {x:e}"
+                    ),
+                ));
+            }
+        }
         if systems.is_empty() || systems.len() != points.len() {
             return Err(Error::dimension(
                 self.field("systems"),
@@ -341,6 +401,7 @@ impl RateBoundedCertificate {
             variant: variant.to_string(),
             margins: Vec::new(),
             rounding_factor: ROUNDING_FACTOR,
+            check_scaling: Vec::new(),
         }
     }
 

@@ -12,6 +12,7 @@ use hyperlpv::design::rate_certify::{certify_rate, AnalysisProblem};
 use hyperlpv::design::{load_setup, run_design, DesignConfig};
 use hyperlpv::fmu::model::{Phase, Resources};
 use hyperlpv::fmu::models::MODELS;
+use hyperlpv::lti::scale_states;
 use hyperlpv::rate_certificate::RateBoundedCertificate;
 use nalgebra::DMatrix;
 
@@ -264,6 +265,74 @@ fn rate_bounded_certificate_is_rechecked_by_every_reader() {
     g.certificates.synthesis = q.sampled_on_grid(&TEMPS).unwrap().certificates.synthesis;
     let e = g.validate().unwrap_err().to_string();
     assert!(e.contains("certificates.synthesis"), "{e}");
+}
+
+/// The check coordinates (docs/synthesis.md §13.7) are an exact congruence: the certificate's
+/// loops and P_k put into badly scaled power-of-two coordinates (`x = S z`, S from 2^-20 to
+/// 2^20) fail the unscaled check, and pass with `check_scaling = S^-1` with margins equal bit
+/// for bit to the original ones. Every reader refuses a scaling that is not a power of two, is
+/// out of range or has the wrong length; a different power of two changes the recomputed
+/// margins, which are then refused.
+#[test]
+fn check_scaling_is_an_exact_congruence_and_tamper_evident() {
+    let (f, _) = rate_file_from_common_p(500.0);
+    let loops = f.synthesis_closed_loops().unwrap();
+    let plain = f.certificates.rate_bounded.clone().unwrap();
+    let n = loops[0].nx();
+    let s: Vec<f64> = (0..n)
+        .map(|k| 2f64.powi(((k * 17) % 41) as i32 - 20))
+        .collect();
+    let bad_loops: Vec<_> = loops.iter().map(|l| scale_states(l, &s)).collect();
+    let bad_pk: Vec<DMatrix<f64>> = plain
+        .p_coefficients
+        .iter()
+        .map(|r| DMatrix::from_fn(n, n, |i, j| s[i] * r[i][j] * s[j]))
+        .collect();
+    let unissued = || {
+        RateBoundedCertificate::unissued(
+            &plain.loop_name,
+            plain.gamma,
+            plain.rate_bound,
+            [plain.center, plain.half_width],
+            plain.basis_powers.clone(),
+            &bad_pk,
+            &plain.variant,
+        )
+    };
+    assert!(unissued().issue(&TEMPS, &bad_loops).is_err());
+    let inv: Vec<f64> = s.iter().map(|x| 1.0 / x).collect();
+    let scaled = unissued()
+        .with_check_scaling(inv)
+        .issue(&TEMPS, &bad_loops)
+        .unwrap();
+    assert_eq!(scaled.margins, plain.margins);
+    // tampering, on the file itself (identity scaling stored explicitly: accepted)
+    let mut ident = plain.clone();
+    ident.check_scaling = vec![1.0; n];
+    let mut g = f.clone();
+    g.certificates.rate_bounded = Some(ident.clone());
+    for (reader, e) in readers(&g.to_json()) {
+        assert!(e.is_none(), "{reader} refused the identity scaling: {e:?}");
+    }
+    type Tamper = Box<dyn Fn(&mut Vec<f64>)>;
+    let cases: Vec<(Tamper, &str)> = vec![
+        (Box::new(|t| t[0] = 3.0), "power of two"),
+        (Box::new(|t| t[0] = -2.0), "power of two"),
+        (Box::new(|t| t[0] = 0.0), "power of two"),
+        (Box::new(|t| t[0] = 2f64.powi(80)), "power of two"),
+        (Box::new(|t| t.push(1.0)), "check_scaling"),
+        (Box::new(|t| t[0] = 2f64.powi(20)), "grid point"),
+    ];
+    for (tamper, needle) in cases {
+        let mut c = ident.clone();
+        tamper(&mut c.check_scaling);
+        let mut g = f.clone();
+        g.certificates.rate_bounded = Some(c);
+        for (reader, e) in readers(&g.to_json()) {
+            let e = e.unwrap_or_else(|| panic!("{reader} accepted a tampered scaling ({needle})"));
+            assert!(e.contains(needle), "{reader}: '{needle}' not in: {e}");
+        }
+    }
 }
 
 /// The closed-loop analysis SDP on the gridded quadratic controller at 500 degF/s: its gamma

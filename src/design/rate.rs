@@ -23,7 +23,7 @@ use crate::synthesis::rate::{
 
 use super::config::{DesignSetup, RateDesign};
 use super::export::{design_block, uncertified_file, vertex};
-use super::rate_certify::{certify_rate, issue_enlarged, AnalysisProblem};
+use super::rate_certify::{certify_rate_at, issue_enlarged, AnalysisProblem};
 
 /// The rate-bounded problem of a design: the grid temperatures (degF), the normalization
 /// `[T_mid, T_half]` and the problem on the normalized temperature.
@@ -262,17 +262,30 @@ fn rate_controller_file(
     let variant = RateVariant::RateFree.name();
     // first the synthesis' own X(t), Y; if they miss the f64 allowance (the synthesis LMIs are
     // strict only by their margin), the closed-loop analysis SDP of rate_certify
-    let cert = match issue_enlarged(&name, variant, &apr, &pk, syn.gamma_backoff) {
+    let check_scaling = apr.check_scaling();
+    let cert = match issue_enlarged(&name, variant, &apr, &pk, syn.gamma_backoff, &check_scaling) {
         Ok(c) => {
             log("rate-bounded certificate: from the synthesis' X(t), Y");
             c
         }
         Err(e) => {
+            // at the largest gamma the synthesis' own check may take, the most strictly feasible
+            // P(T) (docs/synthesis.md §13.7)
+            let gamma = syn.gamma_backoff * (1.0 + rs.options.max_enlargement);
             log(&format!(
                 "rate-bounded certificate: the synthesis' X(t), Y miss the f64 allowance ({e}); \
-                 solving the closed-loop analysis SDP"
+                 solving the closed-loop analysis SDP at gamma {gamma:.6}"
             ));
-            certify_rate(&name, variant, &apr, &rs.options.sdp, log)?.0
+            certify_rate_at(
+                &name,
+                variant,
+                &apr,
+                gamma,
+                rs.options.kappa,
+                &rs.options.sdp,
+                log,
+            )?
+            .0
         }
     };
     log(&format!(

@@ -1,19 +1,30 @@
 //! The closed-loop analysis SDP of a rate-bounded gridded controller (docs/synthesis.md §13.7):
-//! with the controllers fixed, find `P(T) = sum_k t^(p_k) P_k` and the smallest gamma with
-//! `P(T_j) >= slack I` and the rate-bounded bounded-real LMI `<= -slack I` at every grid point
-//! and rate extreme (the claim of [`crate::rate_certificate`]). Used when the synthesis' own
-//! `X(t), Y` miss the f64 rounding allowance (the synthesis LMIs are strict only by their
-//! margin): like the quadratic certificate (docs/synthesis.md §7), a first solve at a tiny
-//! margin, then, if its point misses the allowance, one re-solve with the strict slack
-//! `10 max(largest allowance, largest miss)`.
+//! with the controllers fixed, find `P(T) = sum_k t^(p_k) P_k` with `P(T_j) > 0` and the
+//! rate-bounded bounded-real LMI `< 0` at every grid point and rate extreme (the claim of
+//! [`crate::rate_certificate`]). Used when the synthesis' own `X(t), Y` miss the f64 rounding
+//! allowance (the synthesis LMIs are strict only by their margin).
+//!
+//! Both forms solve in the power-of-two state coordinates of
+//! [`crate::lti::common_state_scaling`] (one scaling for all grid loops, exact) and store it
+//! in the certificate as its check coordinates, so the f64 checks run where the SDP solved:
+//! on the hypersonic rate design the unscaled loops (`||A||_F` 2.5e6) end the SDP in
+//! NumericalError after one iteration, the scaled ones (4.3e3) do not.
+//!
+//! - [`certify_rate_at`] (the design's route): gamma fixed, maximize the depth `d` with
+//!   `P(T_j) >= d I`, LMI `<= -d I` and `P(T_j) <= kappa I` (a bounded, strictly feasible
+//!   problem whenever gamma is above the loops' optimum, so its point clears the allowance by
+//!   as much as the loops allow);
+//! - [`certify_rate`]: minimize gamma (the analysis optimum), then, if its point misses the
+//!   allowance, one re-solve with the strict slack `10 max(largest allowance, largest miss)`,
+//!   like the quadratic certificate (docs/synthesis.md §7).
 
 use nalgebra::DMatrix;
 
 use crate::error::{Error, Result};
 use crate::lti::linalg::sym;
-use crate::lti::StateSpace;
+use crate::lti::{common_state_scaling, scale_states, StateSpace};
 use crate::rate_certificate::{basis_values, RateBoundedCertificate};
-use crate::sdp::{AffineMat, Lmi, Sdp, SdpSettings, Sense};
+use crate::sdp::{AffineMat, Lmi, MatVar, Sdp, SdpSettings, Sense};
 use crate::synthesis::report::SolveReport;
 
 /// The problem: the loops at the grid points, the basis and the rate box.
@@ -30,18 +41,54 @@ pub struct AnalysisProblem<'a> {
     pub rate_bound: f64,
 }
 
-/// One solve: `(P_k, gamma, report)`.
+impl AnalysisProblem<'_> {
+    /// The check coordinates of this problem's loops (module docs).
+    pub fn check_scaling(&self) -> Vec<f64> {
+        common_state_scaling(self.loops)
+    }
+}
+
+/// What one analysis SDP optimizes.
+#[derive(Debug, Clone, Copy)]
+enum Objective {
+    /// Minimize gamma with every LMI strict by `slack`.
+    MinGamma { slack: f64 },
+    /// gamma fixed; maximize the common depth with `P <= kappa I`.
+    MaxDepth { gamma: f64, kappa: f64 },
+}
+
+/// One solve in the check coordinates `t`: `(P_k in the file's coordinates, gamma or depth,
+/// report)`.
 fn solve(
     pr: &AnalysisProblem,
-    slack: f64,
+    t: &[f64],
+    objective: Objective,
     settings: &SdpSettings,
 ) -> Result<(Vec<DMatrix<f64>>, f64, SolveReport)> {
-    let s0 = &pr.loops[0];
+    let loops: Vec<StateSpace> = pr.loops.iter().map(|s| scale_states(s, t)).collect();
+    let s0 = &loops[0];
     let (n, m, q) = (s0.nx(), s0.nu(), s0.ny());
     let mut sdp = Sdp::new();
     let pk: Vec<_> = pr.basis_powers.iter().map(|_| sdp.symmetric(n)).collect();
-    let g = sdp.scalar();
-    sdp.minimize_scalar(&g, 1.0);
+    let v = sdp.scalar();
+    // the gamma blocks, and the depth d as `+ d I` on an NSD matrix / `- d I` on a PSD one
+    let (neg_gamma, depth): (Box<dyn Fn(usize) -> AffineMat>, Option<&MatVar>) = match objective {
+        Objective::MinGamma { .. } => {
+            sdp.minimize_scalar(&v, 1.0);
+            (Box::new(|k| AffineMat::scaled_identity(&v, k, -1.0)), None)
+        }
+        Objective::MaxDepth { gamma, .. } => {
+            sdp.minimize_scalar(&v, -1.0);
+            (
+                Box::new(move |k| AffineMat::constant(&(DMatrix::identity(k, k) * -gamma))),
+                Some(&v),
+            )
+        }
+    };
+    let slack = match objective {
+        Objective::MinGamma { slack } => slack,
+        Objective::MaxDepth { .. } => 0.0,
+    };
     let [mid, half] = pr.normalization;
     let combine = |c: &[f64]| {
         pk.iter()
@@ -50,23 +97,34 @@ fn solve(
                 acc.add(&v.expr().scale(ck))
             })
     };
-    for (j, (s, &theta)) in pr.loops.iter().zip(pr.points).enumerate() {
-        let t = (theta - mid) / half;
-        let (f, _) = basis_values(pr.basis_powers, t, 0.0);
+    for (j, (s, &theta)) in loops.iter().zip(pr.points).enumerate() {
+        let tn = (theta - mid) / half;
+        let (f, _) = basis_values(pr.basis_powers, tn, 0.0);
         let p = combine(&f);
         let mut pl = Lmi::new(n);
         pl.add(0, 0, &p)?;
+        if let Some(d) = depth {
+            pl.add(0, 0, &AffineMat::scaled_identity(d, n, -1.0))?;
+        }
         sdp.constrain(&format!("P > 0 point {j}"), pl, Sense::Psd, slack);
+        if let Objective::MaxDepth { kappa, .. } = objective {
+            let mut pu = Lmi::new(n);
+            pu.add(0, 0, &p.add_const(&(DMatrix::identity(n, n) * -kappa)))?;
+            sdp.constrain(&format!("P <= kappa I point {j}"), pu, Sense::Nsd, 0.0);
+        }
         for (e, rate) in [-pr.rate_bound, pr.rate_bound].into_iter().enumerate() {
-            let (_, df) = basis_values(pr.basis_powers, t, rate / half);
+            let (_, df) = basis_values(pr.basis_powers, tn, rate / half);
             let pd = combine(&df);
             let mut l = Lmi::new(n + m + q);
             l.add(0, 0, &p.rmul(&s.a).he().add(&pd))?;
             l.add(n, 0, &p.rmul(&s.b).transpose())?;
-            l.add(n, n, &AffineMat::scaled_identity(&g, m, -1.0))?;
+            l.add(n, n, &neg_gamma(m))?;
             l.add(n + m, 0, &AffineMat::constant(&s.c))?;
             l.add(n + m, n, &AffineMat::constant(&s.d))?;
-            l.add(n + m, n + m, &AffineMat::scaled_identity(&g, q, -1.0))?;
+            l.add(n + m, n + m, &neg_gamma(q))?;
+            if let Some(d) = depth {
+                l.add(0, 0, &AffineMat::scaled_identity(d, n + m + q, 1.0))?;
+            }
             sdp.constrain(
                 &format!("rate-bounded analysis point {j} rate extreme {e}"),
                 l,
@@ -75,24 +133,72 @@ fn solve(
             );
         }
     }
-    let name = "rate-bounded closed-loop analysis (certificate)";
+    let name = match objective {
+        Objective::MinGamma { .. } => "rate-bounded closed-loop analysis (certificate)",
+        Objective::MaxDepth { .. } => {
+            "rate-bounded closed-loop analysis at fixed gamma (certificate)"
+        }
+    };
     let sol = sdp.solve(name, settings)?;
     let report = SolveReport::from(name, &sol);
+    // back to the file's coordinates: P = T^-1 P_z T^-1 (exact, powers of two)
+    let back = |pz: DMatrix<f64>| DMatrix::from_fn(n, n, |r, c| pz[(r, c)] / t[r] / t[c]);
     Ok((
-        pk.iter().map(|v| sym(&sol.value(v))).collect(),
-        sol.scalar(&g),
+        pk.iter().map(|v| back(sym(&sol.value(v)))).collect(),
+        sol.scalar(&v),
         report,
     ))
 }
 
-/// The certificate of the smallest gamma in `gamma_sdp (1 + step)`, step doubling from 1e-9 to
-/// 1e-3, that passes every f64 check; `Err` the last refusal.
+/// The certificate at gamma with the P_k found by [`Objective::MaxDepth`] (module docs):
+/// returns the certificate and the solve; `Err` when the depth is not positive or the point
+/// misses an f64 check (the refusal names it).
+pub fn certify_rate_at(
+    loop_name: &str,
+    variant: &str,
+    pr: &AnalysisProblem,
+    gamma: f64,
+    kappa: f64,
+    settings: &SdpSettings,
+    log: &mut dyn FnMut(&str),
+) -> Result<(RateBoundedCertificate, SolveReport)> {
+    let t = pr.check_scaling();
+    let (pk, depth, r) = solve(pr, &t, Objective::MaxDepth { gamma, kappa }, settings)?;
+    log(&format!(
+        "rate-bounded analysis SDP at gamma {gamma:.6}: depth {depth:.3e} in the check \
+         coordinates, P <= {kappa:e} I ({}, {} iterations, {:.1} s)",
+        r.status, r.iterations, r.solve_time_s
+    ));
+    if !(depth > 0.0) {
+        return Err(Error::numerical(
+            "rate-bounded certificate",
+            format!("no strictly feasible P(T) at gamma {gamma}: the largest depth is {depth:e}"),
+        ));
+    }
+    let c = RateBoundedCertificate::unissued(
+        loop_name,
+        gamma,
+        pr.rate_bound,
+        pr.normalization,
+        pr.basis_powers.to_vec(),
+        &pk,
+        variant,
+    )
+    .with_check_scaling(t)
+    .issue(pr.points, pr.loops)?;
+    Ok((c, r))
+}
+
+/// The certificate of the smallest gamma in `gamma0 (1 + step)`, step doubling from 1e-9 to
+/// 1e-3, that passes every f64 check in the check coordinates `check_scaling`; `Err` the last
+/// refusal.
 pub fn issue_enlarged(
     loop_name: &str,
     variant: &str,
     pr: &AnalysisProblem,
     pk: &[DMatrix<f64>],
     gamma0: f64,
+    check_scaling: &[f64],
 ) -> std::result::Result<RateBoundedCertificate, Error> {
     let mut step = 0.0;
     loop {
@@ -105,6 +211,7 @@ pub fn issue_enlarged(
             pk,
             variant,
         )
+        .with_check_scaling(check_scaling.to_vec())
         .issue(pr.points, pr.loops);
         match r {
             Ok(c) => return Ok(c),
@@ -127,12 +234,13 @@ pub fn certify_rate(
     settings: &SdpSettings,
     log: &mut dyn FnMut(&str),
 ) -> Result<(RateBoundedCertificate, Vec<SolveReport>)> {
-    let (pk, g1, r1) = solve(pr, 1e-9, settings)?;
+    let t = pr.check_scaling();
+    let (pk, g1, r1) = solve(pr, &t, Objective::MinGamma { slack: 1e-9 }, settings)?;
     log(&format!(
         "rate-bounded analysis SDP: gamma = {g1:.6} ({}, {} iterations, {:.1} s)",
         r1.status, r1.iterations, r1.solve_time_s
     ));
-    let first = match issue_enlarged(loop_name, variant, pr, &pk, g1) {
+    let first = match issue_enlarged(loop_name, variant, pr, &pk, g1, &t) {
         Ok(c) => return Ok((c, vec![r1])),
         Err(e) => e,
     };
@@ -146,7 +254,8 @@ pub fn certify_rate(
         pr.basis_powers.to_vec(),
         &pk,
         variant,
-    );
+    )
+    .with_check_scaling(t.clone());
     let m = probe.margins_unchecked(pr.points, pr.loops)?;
     let largest = m.iter().map(|c| c.allowance).fold(0.0, f64::max);
     let miss = m.iter().map(|c| -c.slack()).fold(0.0, f64::max);
@@ -154,12 +263,12 @@ pub fn certify_rate(
     log(&format!(
         "rate-bounded analysis SDP: first point refused ({first}); re-solve with strict slack {s:.3e}"
     ));
-    let (pk2, g2, r2) = solve(pr, s, settings)?;
+    let (pk2, g2, r2) = solve(pr, &t, Objective::MinGamma { slack: s }, settings)?;
     log(&format!(
         "rate-bounded analysis SDP (strict slack): gamma = {g2:.6} ({}, {} iterations, {:.1} s)",
         r2.status, r2.iterations, r2.solve_time_s
     ));
-    let c = issue_enlarged(loop_name, variant, pr, &pk2, g2).map_err(|e| {
+    let c = issue_enlarged(loop_name, variant, pr, &pk2, g2, &t).map_err(|e| {
         Error::numerical(
             "rate-bounded certificate",
             format!("first solve: {first}; strict-slack re-solve: {e}"),

@@ -82,6 +82,42 @@ pub fn state_scaling(sys: &StateSpace) -> (StateSpace, DVector<f64>) {
     )
 }
 
+/// The state similarity `x = T z` applied to `sys`: `(T^-1 A T, T^-1 B, C T, D)`. With `T`
+/// diagonal powers of two (as [`state_scaling`] returns) every entry is scaled exactly.
+pub fn scale_states(sys: &StateSpace, t: &[f64]) -> StateSpace {
+    let (n, m, q) = (sys.nx(), sys.nu(), sys.ny());
+    StateSpace {
+        a: DMatrix::from_fn(n, n, |r, c| sys.a[(r, c)] / t[r] * t[c]),
+        b: DMatrix::from_fn(n, m, |r, c| sys.b[(r, c)] / t[r]),
+        c: DMatrix::from_fn(q, n, |r, c| sys.c[(r, c)] * t[c]),
+        d: sys.d.clone(),
+    }
+}
+
+/// One power-of-two state scaling for several realizations on the same state space (the loops
+/// of a parameter grid, which share one Lyapunov matrix function): [`state_scaling`] of the
+/// system whose entries are the root mean squares of the systems' entries, so the Osborne
+/// row and column norms are those summed over the systems. Empty input: an empty scaling.
+pub fn common_state_scaling(systems: &[StateSpace]) -> Vec<f64> {
+    let Some(s0) = systems.first() else {
+        return Vec::new();
+    };
+    let rms = |f: fn(&StateSpace) -> &DMatrix<f64>| {
+        let m0 = f(s0);
+        DMatrix::from_fn(m0.nrows(), m0.ncols(), |r, c| {
+            (systems.iter().map(|s| f(s)[(r, c)].powi(2)).sum::<f64>() / systems.len() as f64)
+                .sqrt()
+        })
+    };
+    let combined = StateSpace {
+        a: rms(|s| &s.a),
+        b: rms(|s| &s.b),
+        c: rms(|s| &s.c),
+        d: s0.d.clone(),
+    };
+    state_scaling(&combined).1.iter().copied().collect()
+}
+
 /// Balanced realization of a stable system: both Gramians equal `diag(hsv)` (Hankel
 /// singular values, descending). Refuses unstable A and non-minimal realizations
 /// (smallest HSV below 1e-12 of the largest), since balancing them is ill-conditioned.
@@ -177,6 +213,29 @@ mod tests {
 
     fn sysmat_norm(s: &StateSpace) -> f64 {
         (s.a.norm_squared() + s.b.norm_squared() + s.c.norm_squared()).sqrt()
+    }
+
+    /// The common scaling of two badly scaled copies equals the scaling of one (the RMS of
+    /// equal systems is the system), and `scale_states` with it is exact: scaling back gives
+    /// the same bits.
+    #[test]
+    fn common_state_scaling_is_exact_and_shared() {
+        let g = random_stable_sys(5, 2, 2, 11);
+        let t0: Vec<f64> = (0..5).map(|k| 10f64.powi(2 * k - 4)).collect();
+        let bad = StateSpace {
+            a: DMatrix::from_fn(5, 5, |r, c| g.a[(r, c)] * t0[r] / t0[c]),
+            b: DMatrix::from_fn(5, 2, |r, c| g.b[(r, c)] * t0[r]),
+            c: DMatrix::from_fn(2, 5, |r, c| g.c[(r, c)] / t0[c]),
+            d: g.d.clone(),
+        };
+        let t = common_state_scaling(&[bad.clone(), bad.clone()]);
+        assert_eq!(t, state_scaling(&bad).1.iter().copied().collect::<Vec<_>>());
+        assert!(t.iter().all(|x| *x == 2f64.powi(x.log2().round() as i32)));
+        let z = scale_states(&bad, &t);
+        assert!(sysmat_norm(&z) < 1e-2 * sysmat_norm(&bad));
+        let inv: Vec<f64> = t.iter().map(|x| 1.0 / x).collect();
+        assert_eq!(scale_states(&z, &inv), bad);
+        assert!(common_state_scaling(&[]).is_empty());
     }
 
     #[test]
