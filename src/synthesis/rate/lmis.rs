@@ -131,77 +131,123 @@ pub(super) fn constrain(
     let extremes = grid.rate_extremes();
     for (j, p) in plants.iter().enumerate() {
         let th = grid.point(j);
-        let (n, nw, nz) = (p.a.nrows(), p.b1.ncols(), p.c1.nrows());
+        let n = p.a.nrows();
         let x = v.x_at(basis, &th, n);
         let y = v.y_at(basis, &th, n);
-        let [ah, bh, ch, dh] = v.points[j].map(|m| m.expr());
-        let ay_b2c = y.lmul(&p.a).add(&ch.lmul(&p.b2));
-        let xa_bc2 = x.rmul(&p.a).add(&bh.rmul(&p.c2));
-        let acl = dh.lmul(&p.b2).rmul(&p.c2).add_const(&p.a);
-        let b21 = ah.add(&acl.transpose());
-        let b30 = dh.lmul(&p.b2).rmul(&p.d21).add_const(&p.b1).transpose();
-        let b31 = x.rmul(&p.b1).add(&bh.rmul(&p.d21)).transpose();
-        let b40 = y.lmul(&p.c1).add(&ch.lmul(&p.d12));
-        let b41 = dh.lmul(&p.d12).rmul(&p.c2).add_const(&p.c1);
-        let b42 = dh.lmul(&p.d12).rmul(&p.d21).add_const(&p.d11);
-        for (e, nu) in extremes.iter().enumerate() {
-            let mut f = Lmi::new(2 * n + nw + nz);
-            f.add(
-                0,
-                0,
-                &ay_b2c.he().add(&v.y_dot(basis, &th, nu, n).scale(-1.0)),
-            )?;
-            f.add(n, 0, &b21)?;
-            f.add(n, n, &xa_bc2.he().add(&v.x_dot(basis, &th, nu, n)))?;
-            f.add(2 * n, 0, &b30)?;
-            f.add(2 * n, n, &b31)?;
-            f.add(2 * n, 2 * n, &neg_gamma(gamma, nw))?;
-            f.add(2 * n + nw, 0, &b40)?;
-            f.add(2 * n + nw, n, &b41)?;
-            f.add(2 * n + nw, 2 * n, &b42)?;
-            f.add(2 * n + nw, 2 * n + nw, &neg_gamma(gamma, nz))?;
-            sdp.constrain(
-                &format!("rate-bounded bounded-real point {j} rate extreme {e}"),
-                f,
-                Sense::Nsd,
-                margin,
-            );
-        }
-        let yt = match t {
-            Some(t) => y.add(&AffineMat::scaled_identity(t, n, -1.0)),
-            None => y.clone(),
+        let dots: Vec<(AffineMat, AffineMat)> = extremes
+            .iter()
+            .map(|nu| (v.x_dot(basis, &th, nu, n), v.y_dot(basis, &th, nu, n)))
+            .collect();
+        let lyap = PointLyapunov {
+            x: &x,
+            y: &y,
+            dots: &dots,
         };
-        let xt = match t {
-            Some(t) => x.add(&AffineMat::scaled_identity(t, n, -1.0)),
-            None => x.clone(),
-        };
-        let mut c2 = Lmi::new(2 * n);
-        c2.add(0, 0, &xt)?;
-        c2.add(n, 0, &AffineMat::constant(&DMatrix::identity(n, n)))?;
-        c2.add(n, n, &yt)?;
+        point_lmis(sdp, j, p, &lyap, &v.points[j], gamma, disk_radius, margin)?;
+        coupling(sdp, j, &x, &y, t, margin)?;
+    }
+    Ok(())
+}
+
+/// `X(theta_j)`, `Y(theta_j)` and, per rate extreme, `(dX/dt, dY/dt)` at one grid point, as
+/// expressions (variables, or constants when X and Y are fixed).
+pub(super) struct PointLyapunov<'a> {
+    pub(super) x: &'a AffineMat,
+    pub(super) y: &'a AffineMat,
+    pub(super) dots: &'a [(AffineMat, AffineMat)],
+}
+
+/// The bounded-real LMI of grid point `j` at every rate extreme of `lyap.dots` with the
+/// point's controller variables `ctrl = (A^, B^, C^, D^)`, and the optional frozen disk.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn point_lmis(
+    sdp: &mut Sdp,
+    j: usize,
+    p: &FrozenPlant,
+    lyap: &PointLyapunov,
+    ctrl: &[MatVar; 4],
+    gamma: std::result::Result<f64, &MatVar>,
+    disk_radius: Option<f64>,
+    margin: f64,
+) -> Result<()> {
+    let (n, nw, nz) = (p.a.nrows(), p.b1.ncols(), p.c1.nrows());
+    let (x, y) = (lyap.x, lyap.y);
+    let [ah, bh, ch, dh] = ctrl.map(|m| m.expr());
+    let ay_b2c = y.lmul(&p.a).add(&ch.lmul(&p.b2));
+    let xa_bc2 = x.rmul(&p.a).add(&bh.rmul(&p.c2));
+    let acl = dh.lmul(&p.b2).rmul(&p.c2).add_const(&p.a);
+    let b21 = ah.add(&acl.transpose());
+    let b30 = dh.lmul(&p.b2).rmul(&p.d21).add_const(&p.b1).transpose();
+    let b31 = x.rmul(&p.b1).add(&bh.rmul(&p.d21)).transpose();
+    let b40 = y.lmul(&p.c1).add(&ch.lmul(&p.d12));
+    let b41 = dh.lmul(&p.d12).rmul(&p.c2).add_const(&p.c1);
+    let b42 = dh.lmul(&p.d12).rmul(&p.d21).add_const(&p.d11);
+    for (e, (xd, yd)) in lyap.dots.iter().enumerate() {
+        let mut f = Lmi::new(2 * n + nw + nz);
+        f.add(0, 0, &ay_b2c.he().add(&yd.scale(-1.0)))?;
+        f.add(n, 0, &b21)?;
+        f.add(n, n, &xa_bc2.he().add(xd))?;
+        f.add(2 * n, 0, &b30)?;
+        f.add(2 * n, n, &b31)?;
+        f.add(2 * n, 2 * n, &neg_gamma(gamma, nw))?;
+        f.add(2 * n + nw, 0, &b40)?;
+        f.add(2 * n + nw, n, &b41)?;
+        f.add(2 * n + nw, 2 * n, &b42)?;
+        f.add(2 * n + nw, 2 * n + nw, &neg_gamma(gamma, nz))?;
         sdp.constrain(
-            &format!("coupling [X I; I Y] point {j}"),
-            c2,
-            Sense::Psd,
+            &format!("rate-bounded bounded-real point {j} rate extreme {e}"),
+            f,
+            Sense::Nsd,
             margin,
         );
-        if let Some(r) = disk_radius {
-            let mut d = Lmi::new(4 * n);
-            let neg_i = AffineMat::constant(&-DMatrix::identity(n, n));
-            d.add(0, 0, &y.scale(-1.0))?;
-            d.add(n, 0, &neg_i)?;
-            d.add(n, n, &x.scale(-1.0))?;
-            d.add(2 * n, 2 * n, &y.scale(-1.0))?;
-            d.add(3 * n, 2 * n, &neg_i)?;
-            d.add(3 * n, 3 * n, &x.scale(-1.0))?;
-            // upper-right block [[AY + B2 C^, A + B2 D^ C2]; [A^, XA + B^ C2]] / r
-            d.add(0, 2 * n, &ay_b2c.scale(1.0 / r))?;
-            d.add(0, 3 * n, &acl.scale(1.0 / r))?;
-            d.add(n, 2 * n, &ah.scale(1.0 / r))?;
-            d.add(n, 3 * n, &xa_bc2.scale(1.0 / r))?;
-            sdp.constrain(&format!("pole disk point {j}"), d, Sense::Nsd, margin);
-        }
     }
+    if let Some(r) = disk_radius {
+        let mut d = Lmi::new(4 * n);
+        let neg_i = AffineMat::constant(&-DMatrix::identity(n, n));
+        d.add(0, 0, &y.scale(-1.0))?;
+        d.add(n, 0, &neg_i)?;
+        d.add(n, n, &x.scale(-1.0))?;
+        d.add(2 * n, 2 * n, &y.scale(-1.0))?;
+        d.add(3 * n, 2 * n, &neg_i)?;
+        d.add(3 * n, 3 * n, &x.scale(-1.0))?;
+        // upper-right block [[AY + B2 C^, A + B2 D^ C2]; [A^, XA + B^ C2]] / r
+        d.add(0, 2 * n, &ay_b2c.scale(1.0 / r))?;
+        d.add(0, 3 * n, &acl.scale(1.0 / r))?;
+        d.add(n, 2 * n, &ah.scale(1.0 / r))?;
+        d.add(n, 3 * n, &xa_bc2.scale(1.0 / r))?;
+        sdp.constrain(&format!("pole disk point {j}"), d, Sense::Nsd, margin);
+    }
+    Ok(())
+}
+
+/// The coupling `[X I; I Y] >= margin I` of grid point `j` (`[X - t I, I; I, Y - t I]` when
+/// `t` is given, the back-off).
+pub(super) fn coupling(
+    sdp: &mut Sdp,
+    j: usize,
+    x: &AffineMat,
+    y: &AffineMat,
+    t: Option<&MatVar>,
+    margin: f64,
+) -> Result<()> {
+    let n = x.rows;
+    let (xt, yt) = match t {
+        Some(t) => (
+            x.add(&AffineMat::scaled_identity(t, n, -1.0)),
+            y.add(&AffineMat::scaled_identity(t, n, -1.0)),
+        ),
+        None => (x.clone(), y.clone()),
+    };
+    let mut c2 = Lmi::new(2 * n);
+    c2.add(0, 0, &xt)?;
+    c2.add(n, 0, &AffineMat::constant(&DMatrix::identity(n, n)))?;
+    c2.add(n, n, &yt)?;
+    sdp.constrain(
+        &format!("coupling [X I; I Y] point {j}"),
+        c2,
+        Sense::Psd,
+        margin,
+    );
     Ok(())
 }
 

@@ -17,9 +17,11 @@
 pub mod basis;
 pub mod check;
 pub mod conditioning;
+pub mod decoupled;
 pub mod grid;
 pub mod lmis;
 pub mod lyapunov;
+pub mod projection;
 pub mod reconstruct;
 
 use nalgebra::DMatrix;
@@ -60,6 +62,28 @@ impl RateVariant {
     }
 }
 
+/// How the rate-free synthesis is solved (docs/synthesis.md §13.4, §13.8). The full variant
+/// always takes the joint route.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RateMethod {
+    /// gamma minimization and back-off in one SDP each over `X_k`, `Y` and every grid
+    /// point's controller variables, with the disk.
+    Joint,
+    /// gamma_opt and `(X, Y)` from the projection form (without the disk), then one small
+    /// controller-variable SDP per grid point; the joint route as fallback.
+    Decoupled,
+}
+
+impl RateMethod {
+    /// The name in logs.
+    pub fn name(self) -> &'static str {
+        match self {
+            RateMethod::Joint => "joint",
+            RateMethod::Decoupled => "decoupled",
+        }
+    }
+}
+
 /// Options of [`synthesize_rate`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct RateOptions {
@@ -75,6 +99,8 @@ pub struct RateOptions {
     pub max_enlargement: f64,
     /// Solver settings.
     pub sdp: SdpSettings,
+    /// The route of the rate-free variant (the full variant is always joint).
+    pub method: RateMethod,
 }
 
 impl Default for RateOptions {
@@ -86,6 +112,7 @@ impl Default for RateOptions {
             margin: 1e-8,
             max_enlargement: 1e-3,
             sdp: SdpSettings::default(),
+            method: RateMethod::Decoupled,
         }
     }
 }
@@ -224,16 +251,22 @@ pub struct RateSynthesis {
     pub checks: Vec<PointCheck>,
     /// Every SDP solve, in order.
     pub solves: Vec<SolveReport>,
+    /// The route that produced the controller (`Joint` also after a decoupled fallback).
+    pub method: RateMethod,
+    /// Whether gamma_opt was minimized with the pole disk (the decoupled route's is not).
+    pub gamma_opt_with_disk: bool,
+    /// gamma_j of the decoupled route's grid-point problems (empty on the joint route).
+    pub point_gammas: Vec<f64>,
 }
 
-fn synthesis_options(opts: &RateOptions) -> SynthesisOptions {
+pub(super) fn synthesis_options(opts: &RateOptions) -> SynthesisOptions {
     SynthesisOptions {
         sdp: opts.sdp,
         ..SynthesisOptions::default()
     }
 }
 
-fn check_options(opts: &RateOptions) -> Result<()> {
+pub(super) fn check_options(opts: &RateOptions) -> Result<()> {
     if !(opts.backoff_factor.is_finite() && opts.backoff_factor >= 1.0) {
         return Err(Error::invalid(
             "backoff_factor",
@@ -272,7 +305,7 @@ pub fn minimize_gamma_rate(
 }
 
 /// The problem with its plants scaled by `sc` ([`conditioning`]).
-fn scaled_problem(pr: &RateProblem, sc: &Scaling) -> RateProblem {
+pub(super) fn scaled_problem(pr: &RateProblem, sc: &Scaling) -> RateProblem {
     RateProblem {
         plants: pr.plants.iter().map(|p| sc.plant(p)).collect(),
         ..pr.clone()
@@ -317,21 +350,47 @@ fn minimize_gamma_scaled(
     Ok((s.scalar(&g), SolveReport::from(&name, &s)))
 }
 
-/// Steps 1 to 4 (module docs).
-pub fn synthesize_rate(
+/// Steps 1 to 3 of either route, in scaled coordinates: what the reconstruction needs.
+struct Stage {
+    gamma_opt: f64,
+    gamma_backoff: f64,
+    /// `X_k` per basis term.
+    x: Vec<DMatrix<f64>>,
+    /// `Y_k` per basis term (rate-free: zero but at the constant term).
+    y: Vec<DMatrix<f64>>,
+    t: f64,
+    values: Vec<VertexValues>,
+    method: RateMethod,
+    gamma_opt_with_disk: bool,
+    point_gammas: Vec<f64>,
+}
+
+/// A constant `Y` as basis coefficients (zero but at the constant term).
+fn constant_y(basis: &Basis, y: DMatrix<f64>) -> Vec<DMatrix<f64>> {
+    let c = basis.constant_index().expect("checked by RateProblem::new");
+    let n = y.nrows();
+    let mut y = Some(y);
+    (0..basis.len())
+        .map(|k| {
+            if k == c {
+                y.take().expect("one constant term")
+            } else {
+                DMatrix::zeros(n, n)
+            }
+        })
+        .collect()
+}
+
+/// The joint route (docs/synthesis.md §13.4): gamma minimization and back-off, each one SDP
+/// over `X_k`, `Y` and every point's controller variables, with the disk.
+fn joint_stage(
     pr: &RateProblem,
     opts: &RateOptions,
     log: &mut dyn FnMut(&str),
-) -> Result<RateSynthesis> {
-    check_options(opts)?;
-    let scaling = Scaling::balance(&pr.plants);
-    log(&format!(
-        "rate-bounded conditioning (powers of two): state {:?}, input {:?}, output {:?}",
-        scaling.state, scaling.input, scaling.output
-    ));
-    let original = pr;
-    let pr = &scaled_problem(original, &scaling);
+    solves: &mut Vec<SolveReport>,
+) -> Result<Stage> {
     let (gamma_opt, s1) = minimize_gamma_scaled(pr, opts, log)?;
+    solves.push(s1);
     log(&format!("rate-bounded gamma_opt = {gamma_opt:.6}"));
     let gamma_backoff = opts.backoff_factor * gamma_opt;
     let n = pr.nx();
@@ -362,33 +421,12 @@ pub fn synthesize_rate(
     lmis::kappa_bounds(&mut sdp, &v, &pr.grid, &pr.basis, n, opts.kappa)?;
     let name = format!("rate-bounded back-off at gamma = {gamma_backoff:.6}");
     let s = solve_reported(&sdp, &name, &synthesis_options(opts), log)?;
-    let s2 = SolveReport::from(&name, &s);
+    solves.push(SolveReport::from(&name, &s));
     let x: Vec<DMatrix<f64>> = v.x.iter().map(|m| sym(&s.value(m))).collect();
     let y: Vec<DMatrix<f64>> = match pr.variant {
         RateVariant::Full => v.y.iter().map(|m| sym(&s.value(m))).collect(),
-        RateVariant::RateFree => {
-            let c = pr
-                .basis
-                .constant_index()
-                .expect("checked by RateProblem::new");
-            (0..pr.basis.len())
-                .map(|k| {
-                    if k == c {
-                        sym(&s.value(&v.y[0]))
-                    } else {
-                        DMatrix::zeros(n, n)
-                    }
-                })
-                .collect()
-        }
+        RateVariant::RateFree => constant_y(&pr.basis, sym(&s.value(&v.y[0]))),
     };
-    let mut lyapunov = LyapunovFunctions {
-        basis: pr.basis.clone(),
-        x,
-        y,
-        m_scale: 1.0,
-    };
-    lyapunov.m_scale = lyapunov.balanced_scale(&pr.grid.points());
     let values: Vec<VertexValues> = v
         .points
         .iter()
@@ -399,11 +437,68 @@ pub fn synthesize_rate(
             dh: s.value(d),
         })
         .collect();
+    Ok(Stage {
+        gamma_opt,
+        gamma_backoff,
+        x,
+        y,
+        t: s.scalar(&t),
+        values,
+        method: RateMethod::Joint,
+        gamma_opt_with_disk: true,
+        point_gammas: Vec::new(),
+    })
+}
+
+/// Steps 1 to 4 (module docs); the rate-free variant with [`RateMethod::Decoupled`] takes the
+/// decoupled route of docs/synthesis.md §13.8 for steps 1 to 3, the joint route if it fails.
+pub fn synthesize_rate(
+    pr: &RateProblem,
+    opts: &RateOptions,
+    log: &mut dyn FnMut(&str),
+) -> Result<RateSynthesis> {
+    check_options(opts)?;
+    let scaling = Scaling::balance(&pr.plants);
+    log(&format!(
+        "rate-bounded conditioning (powers of two): state {:?}, input {:?}, output {:?}",
+        scaling.state, scaling.input, scaling.output
+    ));
+    let original = pr;
+    let pr = &scaled_problem(original, &scaling);
+    let mut solves = Vec::new();
+    let decoupled = if pr.variant == RateVariant::RateFree && opts.method == RateMethod::Decoupled {
+        log("rate-free synthesis, decoupled route (docs/synthesis.md §13.8): gamma_opt and X(theta), Y from the projection form WITHOUT the pole disk; the disk enters the grid-point problems");
+        decoupled::decoupled(pr, opts, log, &mut solves)?
+    } else {
+        None
+    };
+    let stage = match decoupled {
+        Some(d) => Stage {
+            gamma_opt: d.gamma_opt,
+            gamma_backoff: d.gamma_backoff,
+            x: d.x,
+            y: constant_y(&pr.basis, d.y),
+            t: d.t,
+            values: d.values,
+            method: RateMethod::Decoupled,
+            gamma_opt_with_disk: false,
+            point_gammas: d.point_gammas,
+        },
+        None => joint_stage(pr, opts, log, &mut solves)?,
+    };
+    let gamma_backoff = stage.gamma_backoff;
+    let mut lyapunov = LyapunovFunctions {
+        basis: pr.basis.clone(),
+        x: stage.x,
+        y: stage.y,
+        m_scale: 1.0,
+    };
+    lyapunov.m_scale = lyapunov.balanced_scale(&pr.grid.points());
     let (controllers, cond_n_max) = reconstruct::reconstruct(
         &pr.grid,
         &pr.plants,
         &lyapunov,
-        &values,
+        &stage.values,
         pr.variant == RateVariant::Full,
     )?;
     // Back to the user's coordinates (exact); the certificate is checked there.
@@ -436,15 +531,18 @@ pub fn synthesize_rate(
         }
     };
     Ok(RateSynthesis {
-        gamma_opt,
+        gamma_opt: stage.gamma_opt,
         gamma_backoff,
         gamma_certified,
         certificate_failure,
-        t_backoff: s.scalar(&t),
+        t_backoff: stage.t,
         lyapunov,
         controllers,
         cond_n_max,
         checks,
-        solves: vec![s1, s2],
+        solves,
+        method: stage.method,
+        gamma_opt_with_disk: stage.gamma_opt_with_disk,
+        point_gammas: stage.point_gammas,
     })
 }
