@@ -1,28 +1,90 @@
-//! Benchmark of the rate-bounded design (issue 13, docs/synthesis.md §13.7) against the
+//! Benchmark of the rate-bounded design (issue 13, docs/synthesis.md §13.7, §13.8) against the
 //! quadratic design in the same run: `run_design` on the default design (the baseline), then
 //! the rate-bounded synthesis of `examples/design_rate.toml` (11 grid temperatures, basis
-//! {1, T}, 500 degF/s, rate-free) with the time of every SDP solve (where the time goes).
+//! {1, T}, 500 degF/s, rate-free) on the decoupled route (the default), with the time of
+//! every SDP solve (where the time goes), gamma_opt, the back-off gamma and every grid
+//! point's gamma_j. With `HYPERLPV_BENCH_NO_DISK=1` the decoupled route also runs without the
+//! pole disk (diagnosis); with `HYPERLPV_BENCH_JOINT=1` the joint route runs too (about 10 min).
 //! The target of issue 13 is <= 60 s for the rate-bounded design.
 //!
-//! Run: `OPENBLAS_NUM_THREADS=1 nice -n 10 cargo bench --bench rate` (about 11 min today).
+//! Run: `OPENBLAS_NUM_THREADS=1 nice -n 10 cargo bench --bench rate`.
 
 use std::time::Instant;
 
-use hyperlpv::design::rate::rate_setup;
+use hyperlpv::design::rate::{rate_setup, RateSetup};
 use hyperlpv::design::{load_setup, run_design};
-use hyperlpv::synthesis::rate::synthesize_rate;
+use hyperlpv::synthesis::rate::{synthesize_rate, RateMethod, RateOptions};
+
+/// Run one route and print what it did; returns its wall time, `None` when it failed. The decoupled route runs
+/// without the joint fallback (a failure is printed, not hidden in a 10 min joint solve);
+/// `disk = false` drops the pole disk (diagnosis: is the disk what the route cannot meet?).
+fn run(rs: &RateSetup, method: RateMethod, disk: bool) -> Option<f64> {
+    let t = Instant::now();
+    let opts = RateOptions {
+        method,
+        joint_fallback: false,
+        disk_radius: if disk { rs.options.disk_radius } else { None },
+        ..rs.options.clone()
+    };
+    println!(
+        "{} route, pole disk {:?} rad/s:",
+        method.name(),
+        opts.disk_radius
+    );
+    // the synthesis log with elapsed seconds, so a fallback shows where the time went
+    let syn = match synthesize_rate(&rs.problem, &opts, &mut |m: &str| {
+        println!("  [{:7.2} s] {m}", t.elapsed().as_secs_f64())
+    }) {
+        Ok(s) => s,
+        Err(e) => {
+            let wall = t.elapsed().as_secs_f64();
+            println!("  FAILED after {wall:.2} s wall: {e}");
+            return None;
+        }
+    };
+    let wall = t.elapsed().as_secs_f64();
+    println!(
+        "rate-bounded, {} route requested, {} route used (11 points, basis {{1, T}}, 500 degF/s): {wall:.2} s wall; gamma_opt {:.6} ({}), back-off {:.6}, certified by the synthesis' check: {:?}",
+        method.name(),
+        syn.method.name(),
+        syn.gamma_opt,
+        if syn.gamma_opt_with_disk { "with the disk" } else { "WITHOUT the disk" },
+        syn.gamma_backoff,
+        syn.gamma_certified
+    );
+    if let Some(f) = &syn.certificate_failure {
+        println!("  certificate failure: {f}");
+    }
+    if !syn.point_gammas.is_empty() {
+        let rel: Vec<String> = syn.point_gammas.iter().map(|g| format!("{g:.6}")).collect();
+        println!("  grid-point gamma_j: [{}]", rel.join(", "));
+    }
+    for s in &syn.solves {
+        println!(
+            "  {}: {} in {} iterations, solver {:.2} s, setup {:.2} s, {} variables, {} rows",
+            s.problem, s.status, s.iterations, s.solve_time_s, s.setup_time_s, s.n_vars, s.n_rows
+        );
+    }
+    Some(wall)
+}
 
 fn main() {
     // SAFETY: set before the first BLAS call (Sdp::solve also forces one BLAS thread).
     unsafe { std::env::set_var("OPENBLAS_NUM_THREADS", "1") };
     let t0 = Instant::now();
-    let q = run_design(&load_setup(None).expect("default design"), &mut |_| {})
-        .expect("the quadratic design synthesizes");
-    let tq = t0.elapsed().as_secs_f64();
-    println!(
-        "quadratic (default design): {tq:.2} s wall; gamma_opt {:.6}, gamma_certified {:.6}",
-        q.design.synthesis.gamma_opt, q.design.certificate.gamma
-    );
+    // HYPERLPV_BENCH_NO_BASELINE=1 skips the quadratic baseline (while working on the route)
+    let tq = if std::env::var("HYPERLPV_BENCH_NO_BASELINE").is_ok_and(|v| v == "1") {
+        f64::NAN
+    } else {
+        let q = run_design(&load_setup(None).expect("default design"), &mut |_| {})
+            .expect("the quadratic design synthesizes");
+        let tq = t0.elapsed().as_secs_f64();
+        println!(
+            "quadratic (default design): {tq:.2} s wall; gamma_opt {:.6}, gamma_certified {:.6}",
+            q.design.synthesis.gamma_opt, q.design.certificate.gamma
+        );
+        tq
+    };
     let setup = load_setup(Some(std::path::Path::new(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/examples/design_rate.toml"
@@ -32,22 +94,26 @@ fn main() {
     let t1 = Instant::now();
     let rs = rate_setup(&setup, &rd).expect("rate problem");
     let assembly = t1.elapsed().as_secs_f64();
-    let syn = synthesize_rate(&rs.problem, &rs.options, &mut |_| {})
-        .expect("the rate-bounded synthesis solves");
-    let tr = t1.elapsed().as_secs_f64();
-    println!(
-        "rate-bounded (11 points, basis {{1, T}}, 500 degF/s): {tr:.2} s wall (plant assembly {assembly:.2} s); gamma_opt {:.6}, back-off {:.6}, certified by the synthesis' check: {:?}",
-        syn.gamma_opt, syn.gamma_backoff, syn.gamma_certified
-    );
-    for s in &syn.solves {
-        println!(
-            "  {}: {} in {} iterations, solver {:.2} s, setup {:.2} s, {} variables, {} rows",
-            s.problem, s.status, s.iterations, s.solve_time_s, s.setup_time_s, s.n_vars, s.n_rows
-        );
+    println!("plant assembly {assembly:.2} s");
+    let td = run(&rs, RateMethod::Decoupled, true).map(|t| t + assembly);
+    match td {
+        Some(td) => println!(
+            "ratio decoupled rate-bounded / quadratic: {:.1} (target: rate-bounded <= 60 s: {})",
+            td / tq,
+            if td <= 60.0 { "met" } else { "NOT met" }
+        ),
+        None => println!("decoupled route with the disk: no controller (target <= 60 s: NOT met)"),
     }
-    println!(
-        "ratio rate-bounded / quadratic: {:.1} (target: rate-bounded <= 60 s: {})",
-        tr / tq,
-        if tr <= 60.0 { "met" } else { "NOT met" }
-    );
+    if std::env::var("HYPERLPV_BENCH_NO_DISK").is_ok_and(|v| v == "1") {
+        run(&rs, RateMethod::Decoupled, false);
+    }
+    if std::env::var("HYPERLPV_BENCH_JOINT").is_ok_and(|v| v == "1") {
+        if let Some(tj) = run(&rs, RateMethod::Joint, true).map(|t| t + assembly) {
+            println!(
+                "ratio joint / quadratic: {:.1}; joint / decoupled: {:?}",
+                tj / tq,
+                td.map(|td| tj / td)
+            );
+        }
+    }
 }

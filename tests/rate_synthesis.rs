@@ -5,10 +5,10 @@
 
 use hyperlpv::interconnect::FrozenPlant;
 use hyperlpv::lpv::ParameterBox;
-use hyperlpv::synthesis::rate::check::{dense_checks, interpolate};
+use hyperlpv::synthesis::rate::check::{dense_checks, grid_checks, interpolate};
 use hyperlpv::synthesis::rate::{
-    minimize_gamma_rate, synthesize_rate, Basis, ParameterGrid, RateOptions, RateProblem,
-    RateVariant,
+    minimize_gamma_rate, synthesize_rate, Basis, ParameterGrid, RateMethod, RateOptions,
+    RateProblem, RateVariant,
 };
 use hyperlpv::synthesis::{
     closed_loop, minimize_gamma, GeneralizedPlant, LmiForm, SynthesisOptions,
@@ -266,4 +266,58 @@ fn bad_problems_are_refused() {
     )
     .unwrap_err();
     assert!(e.to_string().contains("D22 at grid point 1"), "{e}");
+}
+
+/// The decoupled route (docs/synthesis.md §13.8) against the joint route on the same
+/// rate-free problem with a pole disk: both controllers' closed loops pass the same f64
+/// checks (`check::grid_checks`: P > 0 and the analysis LMI at every grid point and rate
+/// extreme) at their own gamma_certified; the decoupled route was actually taken (no
+/// fallback); its gamma_opt (without the disk) is not above the joint one (with the disk),
+/// and the two certified gammas agree within 1e-3 relative (the disk of radius 1e3 rad/s is
+/// far from the oscillator's poles, so it does not move the optimum).
+#[test]
+fn decoupled_and_joint_routes_pass_the_same_checks() {
+    single_thread();
+    let pr = problem(
+        vec![0.0, 0.25, 0.5, 0.75, 1.0],
+        1.0,
+        Basis::affine(1),
+        RateVariant::RateFree,
+    );
+    let mut certified = Vec::new();
+    for method in [RateMethod::Decoupled, RateMethod::Joint] {
+        let opts = RateOptions {
+            method,
+            joint_fallback: false,
+            disk_radius: Some(1e3),
+            ..RateOptions::default()
+        };
+        let syn = synthesize_rate(&pr, &opts, &mut quiet()).unwrap();
+        assert_eq!(syn.method, method, "the {} route fell back", method.name());
+        let gc = syn.gamma_certified.expect("certified");
+        let checks =
+            grid_checks(&pr.grid, &pr.plants, &syn.controllers, &syn.lyapunov, gc).unwrap();
+        println!(
+            "{} route: gamma_opt {:.6} (disk in the minimization: {}), back-off {:.6}, certified {gc:.6}, point gammas {:?}, {} checks",
+            method.name(),
+            syn.gamma_opt,
+            syn.gamma_opt_with_disk,
+            syn.gamma_backoff,
+            syn.point_gammas,
+            checks.len()
+        );
+        assert_eq!(
+            checks.len(),
+            5 * 2 + 5,
+            "grid points x rate extremes, and P > 0"
+        );
+        assert!(checks.iter().all(|c| c.check.passes()), "{checks:?}");
+        certified.push((syn.gamma_opt, gc));
+    }
+    let ((g_dec, c_dec), (g_joint, c_joint)) = (certified[0], certified[1]);
+    assert!(g_dec <= g_joint * (1.0 + 1e-6), "{g_dec} > {g_joint}");
+    assert!(
+        (c_dec - c_joint).abs() <= 1e-3 * c_joint,
+        "{c_dec} vs {c_joint}"
+    );
 }

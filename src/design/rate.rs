@@ -235,7 +235,7 @@ fn rate_controller_file(
         .zip(&syn.controllers)
         .map(|((&t, p), k)| vertex(vec![t], &k.k, p))
         .collect();
-    let mut design = design_block(setup, true)?;
+    let mut design = design_block(setup, syn.gamma_opt_with_disk)?;
     design.temperature_rate_bound_degF_s = Some(rd.temperature_rate_bound_degF_s);
     let mut file = uncertified_file(
         setup,
@@ -298,7 +298,7 @@ pub fn summary(run: &RateRun) -> String {
     format!(
         "hyperlpv synth: certified rate-bounded design ({} rigid model, rate_free variant)\n\
          \x20 rate bound      |dT/dt| <= {} degF/s, {} grid temperatures, basis powers {:?} of (T - {}) / {}\n\
-         \x20 gamma_opt       = {:.6}  (rate-bounded synthesis LMI optimum, not certified)\n\
+         \x20 gamma_opt       = {:.6}  (rate-bounded synthesis LMI optimum {}, {} route; not certified)\n\
          \x20 gamma_backoff   = {:.6}  (back-off solve)\n\
          \x20 gamma_certified = {:.6}  (L2 gain w -> z of the synthesis model for |dT/dt| <= {} degF/s, P(T) checked in f64 at every grid temperature and rate extreme; smallest slack {:.3e}; re-checked on load)\n\
          \x20 dense re-check  {} of {} checks violated ({}x grid, {} temperatures, controller interpolated as shipped){}\n\
@@ -310,6 +310,12 @@ pub fn summary(run: &RateRun) -> String {
         c.center,
         c.half_width,
         run.synthesis.gamma_opt,
+        if run.synthesis.gamma_opt_with_disk {
+            "with the pole disk"
+        } else {
+            "WITHOUT the pole disk"
+        },
+        run.synthesis.method.name(),
         run.synthesis.gamma_backoff,
         c.gamma,
         c.rate_bound,

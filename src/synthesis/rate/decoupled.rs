@@ -61,14 +61,25 @@ pub(super) fn decoupled(
         "rate-free gamma_opt (projection form, WITHOUT the disk) = {gamma_opt:.6}"
     ));
     let gamma_backoff = opts.backoff_factor * gamma_opt;
-    let b = match projection::backoff_scaled(pr, gamma_backoff, opts, log) {
-        Ok(b) => b,
-        Err(e) => {
-            log(&format!(
-                "decoupled route: projection back-off failed ({e}); falling back to the joint route"
-            ));
-            return Ok(None);
+    let mut backoff = None;
+    for kappa in kappa_schedule(opts.kappa) {
+        let o = RateOptions {
+            kappa,
+            ..opts.clone()
+        };
+        match projection::backoff_scaled(pr, gamma_backoff, &o, log) {
+            Ok(b) => {
+                backoff = Some(b);
+                break;
+            }
+            Err(e) => log(&format!(
+                "decoupled route: projection back-off with kappa {kappa:e} failed ({e})"
+            )),
         }
+    }
+    let Some(b) = backoff else {
+        log("decoupled route: the projection back-off failed at every kappa; falling back to the joint route");
+        return Ok(None);
     };
     solves.push(b.solve.clone());
     let (values, point_gammas) = point_problems(pr, &b.x, &b.y, gamma_backoff, opts, log, solves)?;
@@ -81,6 +92,14 @@ pub(super) fn decoupled(
         t: b.t,
         values,
     }))
+}
+
+/// The `kappa` bounds the projection back-off is tried with, in order: the configured one,
+/// then 10 and 100 times tighter. Why: Clarabel ends the back-off in NumericalError at tiny
+/// residuals when X, Y may grow (the Wu example's back-off at kappa 1e4, docs/synthesis.md
+/// §13.6; the hypersonic projection back-off, §13.8), and solves with a tighter bound.
+fn kappa_schedule(kappa: f64) -> [f64; 3] {
+    [kappa, kappa / 10.0, kappa / 100.0]
 }
 
 fn combine(coef: &[f64], mats: &[DMatrix<f64>]) -> DMatrix<f64> {

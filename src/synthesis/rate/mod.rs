@@ -9,7 +9,9 @@
 //! `X, Y <= kappa I` at every point; (3) reconstruct the controller at each point
 //! ([`mod@reconstruct`]); (4) certify: the f64 analysis check of [`check`] at every grid point
 //! and rate extreme gives gamma_certified (the back-off gamma, enlarged in small relative steps
-//! only if the check needs it).
+//! only if the check needs it). The rate-free variant can take steps 1 to 3 on the decoupled
+//! route instead ([`RateMethod::Decoupled`], [`projection`], [`decoupled`],
+//! docs/synthesis.md §13.8).
 //!
 //! Files: [`basis`], [`grid`], [`lyapunov`] (X, Y and the closed-loop P), [`lmis`],
 //! [`mod@reconstruct`], [`check`].
@@ -99,8 +101,13 @@ pub struct RateOptions {
     pub max_enlargement: f64,
     /// Solver settings.
     pub sdp: SdpSettings,
-    /// The route of the rate-free variant (the full variant is always joint).
+    /// The route of the rate-free variant (the full variant is always joint). Default
+    /// `Joint`: on the hypersonic design the decoupled route's grid-point problems are
+    /// infeasible with the disk and it falls back (docs/synthesis.md §13.8).
     pub method: RateMethod,
+    /// Whether a failed decoupled route falls back to the joint route (`false`: it returns
+    /// the error instead; for benchmarks and diagnosis).
+    pub joint_fallback: bool,
 }
 
 impl Default for RateOptions {
@@ -112,7 +119,8 @@ impl Default for RateOptions {
             margin: 1e-8,
             max_enlargement: 1e-3,
             sdp: SdpSettings::default(),
-            method: RateMethod::Decoupled,
+            method: RateMethod::Joint,
+            joint_fallback: true,
         }
     }
 }
@@ -484,6 +492,15 @@ pub fn synthesize_rate(
             gamma_opt_with_disk: false,
             point_gammas: d.point_gammas,
         },
+        None if pr.variant == RateVariant::RateFree
+            && opts.method == RateMethod::Decoupled
+            && !opts.joint_fallback =>
+        {
+            return Err(Error::numerical(
+                "synthesize_rate",
+                "the decoupled route failed (the log says at which step) and joint_fallback is off",
+            ));
+        }
         None => joint_stage(pr, opts, log, &mut solves)?,
     };
     let gamma_backoff = stage.gamma_backoff;
