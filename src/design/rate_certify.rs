@@ -169,7 +169,7 @@ pub fn certify_rate_at(
          coordinates, P <= {kappa:e} I ({}, {} iterations, {:.1} s)",
         r.status, r.iterations, r.solve_time_s
     ));
-    if !(depth > 0.0) {
+    if depth.is_nan() || depth <= 0.0 {
         return Err(Error::numerical(
             "rate-bounded certificate",
             format!("no strictly feasible P(T) at gamma {gamma}: the largest depth is {depth:e}"),
