@@ -28,7 +28,7 @@ use crate::controller::{from_rows, to_rows, Rows};
 use crate::error::{Error, Result};
 use crate::lti::bounded_real::{bounded_real_matrix, bounded_real_terms};
 use crate::lti::rounding::{frobenius, Definiteness, DefinitenessCheck, ROUNDING_FACTOR};
-use crate::lti::{scale_states, StateSpace};
+use crate::lti::{congruence_diag, scale_states, StateSpace};
 
 /// The margin of one check: `P(T_j) > 0` (`rate` absent) or the rate-bounded bounded-real
 /// matrix `< 0` at `rate`.
@@ -257,10 +257,7 @@ impl RateBoundedCertificate {
         if t.is_empty() {
             return (pk.to_vec(), systems.to_vec());
         }
-        let pk = pk
-            .iter()
-            .map(|p| DMatrix::from_fn(p.nrows(), p.ncols(), |r, c| t[r] * p[(r, c)] * t[c]))
-            .collect();
+        let pk = pk.iter().map(|p| congruence_diag(p, t)).collect();
         (pk, systems.iter().map(|s| scale_states(s, t)).collect())
     }
 

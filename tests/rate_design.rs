@@ -12,7 +12,7 @@ use hyperlpv::design::rate_certify::{certify_rate, AnalysisProblem};
 use hyperlpv::design::{load_setup, run_design, DesignConfig};
 use hyperlpv::fmu::model::{Phase, Resources};
 use hyperlpv::fmu::models::MODELS;
-use hyperlpv::lti::scale_states;
+use hyperlpv::lti::{congruence_diag, scale_states};
 use hyperlpv::rate_certificate::RateBoundedCertificate;
 use nalgebra::DMatrix;
 
@@ -286,7 +286,7 @@ fn check_scaling_is_an_exact_congruence_and_tamper_evident() {
     let bad_pk: Vec<DMatrix<f64>> = plain
         .p_coefficients
         .iter()
-        .map(|r| DMatrix::from_fn(n, n, |i, j| s[i] * r[i][j] * s[j]))
+        .map(|r| congruence_diag(&DMatrix::from_fn(n, n, |i, j| r[i][j]), &s))
         .collect();
     let unissued = || {
         RateBoundedCertificate::unissued(

@@ -22,9 +22,9 @@ use nalgebra::DMatrix;
 
 use crate::error::{Error, Result};
 use crate::lti::linalg::sym;
-use crate::lti::{common_state_scaling, scale_states, StateSpace};
+use crate::lti::{common_state_scaling, congruence_diag, scale_states, StateSpace};
 use crate::rate_certificate::{basis_values, RateBoundedCertificate};
-use crate::sdp::{AffineMat, Lmi, MatVar, Sdp, SdpSettings, Sense};
+use crate::sdp::{AffineMat, Lmi, Sdp, SdpSettings, Sense};
 use crate::synthesis::report::SolveReport;
 
 /// The problem: the loops at the grid points, the basis and the rate box.
@@ -45,6 +45,28 @@ impl AnalysisProblem<'_> {
     /// The check coordinates of this problem's loops (module docs).
     pub fn check_scaling(&self) -> Vec<f64> {
         common_state_scaling(self.loops)
+    }
+
+    /// The certificate of `pk` at `gamma` on this problem's grid, basis and rate box, checked in
+    /// the coordinates `check_scaling`, before any check.
+    fn unissued(
+        &self,
+        loop_name: &str,
+        variant: &str,
+        gamma: f64,
+        pk: &[DMatrix<f64>],
+        check_scaling: &[f64],
+    ) -> RateBoundedCertificate {
+        RateBoundedCertificate::unissued(
+            loop_name,
+            gamma,
+            self.rate_bound,
+            self.normalization,
+            self.basis_powers.to_vec(),
+            pk,
+            variant,
+        )
+        .with_check_scaling(check_scaling.to_vec())
     }
 }
 
@@ -71,23 +93,23 @@ fn solve(
     let mut sdp = Sdp::new();
     let pk: Vec<_> = pr.basis_powers.iter().map(|_| sdp.symmetric(n)).collect();
     let v = sdp.scalar();
-    // the gamma blocks, and the depth d as `+ d I` on an NSD matrix / `- d I` on a PSD one
-    let (neg_gamma, depth): (Box<dyn Fn(usize) -> AffineMat>, Option<&MatVar>) = match objective {
-        Objective::MinGamma { .. } => {
+    // v is gamma (minimized) or the depth d (maximized, as `+ d I` on an NSD matrix and
+    // `- d I` on a PSD one)
+    let (depth, slack) = match objective {
+        Objective::MinGamma { slack } => {
             sdp.minimize_scalar(&v, 1.0);
-            (Box::new(|k| AffineMat::scaled_identity(&v, k, -1.0)), None)
+            (None, slack)
         }
-        Objective::MaxDepth { gamma, .. } => {
+        Objective::MaxDepth { .. } => {
             sdp.minimize_scalar(&v, -1.0);
-            (
-                Box::new(move |k| AffineMat::constant(&(DMatrix::identity(k, k) * -gamma))),
-                Some(&v),
-            )
+            (Some(&v), 0.0)
         }
     };
-    let slack = match objective {
-        Objective::MinGamma { slack } => slack,
-        Objective::MaxDepth { .. } => 0.0,
+    let neg_gamma = |k: usize| match objective {
+        Objective::MinGamma { .. } => AffineMat::scaled_identity(&v, k, -1.0),
+        Objective::MaxDepth { gamma, .. } => {
+            AffineMat::constant(&(DMatrix::identity(k, k) * -gamma))
+        }
     };
     let [mid, half] = pr.normalization;
     let combine = |c: &[f64]| {
@@ -142,9 +164,11 @@ fn solve(
     let sol = sdp.solve(name, settings)?;
     let report = SolveReport::from(name, &sol);
     // back to the file's coordinates: P = T^-1 P_z T^-1 (exact, powers of two)
-    let back = |pz: DMatrix<f64>| DMatrix::from_fn(n, n, |r, c| pz[(r, c)] / t[r] / t[c]);
+    let inv: Vec<f64> = t.iter().map(|x| 1.0 / x).collect();
     Ok((
-        pk.iter().map(|v| back(sym(&sol.value(v)))).collect(),
+        pk.iter()
+            .map(|v| congruence_diag(&sym(&sol.value(v)), &inv))
+            .collect(),
         sol.scalar(&v),
         report,
     ))
@@ -175,17 +199,9 @@ pub fn certify_rate_at(
             format!("no strictly feasible P(T) at gamma {gamma}: the largest depth is {depth:e}"),
         ));
     }
-    let c = RateBoundedCertificate::unissued(
-        loop_name,
-        gamma,
-        pr.rate_bound,
-        pr.normalization,
-        pr.basis_powers.to_vec(),
-        &pk,
-        variant,
-    )
-    .with_check_scaling(t)
-    .issue(pr.points, pr.loops)?;
+    let c = pr
+        .unissued(loop_name, variant, gamma, &pk, &t)
+        .issue(pr.points, pr.loops)?;
     Ok((c, r))
 }
 
@@ -202,17 +218,9 @@ pub fn issue_enlarged(
 ) -> std::result::Result<RateBoundedCertificate, Error> {
     let mut step = 0.0;
     loop {
-        let r = RateBoundedCertificate::unissued(
-            loop_name,
-            gamma0 * (1.0 + step),
-            pr.rate_bound,
-            pr.normalization,
-            pr.basis_powers.to_vec(),
-            pk,
-            variant,
-        )
-        .with_check_scaling(check_scaling.to_vec())
-        .issue(pr.points, pr.loops);
+        let r = pr
+            .unissued(loop_name, variant, gamma0 * (1.0 + step), pk, check_scaling)
+            .issue(pr.points, pr.loops);
         match r {
             Ok(c) => return Ok(c),
             Err(e) => {
@@ -246,17 +254,9 @@ pub fn certify_rate(
     };
     // the strict slack: 10 x the larger of the largest allowance and the largest miss of the
     // first point, as the quadratic certificate (docs/synthesis.md §7.1)
-    let probe = RateBoundedCertificate::unissued(
-        loop_name,
-        g1,
-        pr.rate_bound,
-        pr.normalization,
-        pr.basis_powers.to_vec(),
-        &pk,
-        variant,
-    )
-    .with_check_scaling(t.clone());
-    let m = probe.margins_unchecked(pr.points, pr.loops)?;
+    let m = pr
+        .unissued(loop_name, variant, g1, &pk, &t)
+        .margins_unchecked(pr.points, pr.loops)?;
     let largest = m.iter().map(|c| c.allowance).fold(0.0, f64::max);
     let miss = m.iter().map(|c| -c.slack()).fold(0.0, f64::max);
     let s = 10.0 * largest.max(miss);

@@ -94,6 +94,12 @@ pub fn scale_states(sys: &StateSpace, t: &[f64]) -> StateSpace {
     }
 }
 
+/// The Lyapunov matrix of the same similarity: `T P T` (exact for powers of two), so that
+/// `x' P x = z' (T P T) z`.
+pub fn congruence_diag(p: &DMatrix<f64>, t: &[f64]) -> DMatrix<f64> {
+    DMatrix::from_fn(p.nrows(), p.ncols(), |r, c| t[r] * p[(r, c)] * t[c])
+}
+
 /// One power-of-two state scaling for several realizations on the same state space (the loops
 /// of a parameter grid, which share one Lyapunov matrix function): [`state_scaling`] of the
 /// system whose entries are the root mean squares of the systems' entries, so the Osborne

@@ -12,7 +12,9 @@ pub mod rounding;
 pub mod ss;
 pub mod tf;
 
-pub use balance::{balanced_realization, common_state_scaling, scale_states, state_scaling};
+pub use balance::{
+    balanced_realization, common_state_scaling, congruence_diag, scale_states, state_scaling,
+};
 pub use expm::{expm, zoh};
 pub use hinf::{hinf_norm, sigma_max_at, sigma_sweep, HinfNorm, HinfStatus, HINF_RTOL};
 pub use lyap::{controllability_gramian, lyap, observability_gramian};

@@ -14,7 +14,7 @@ use super::{SynthesisMethod, SynthesisOptions};
 use crate::error::{Error, Result};
 use crate::interconnect::GeneralizedPlant;
 use crate::lti::linalg::sym;
-use crate::sdp::{AffineMat, Sdp, SdpSolution};
+use crate::sdp::{AffineMat, MatVar, Sdp, SdpSolution};
 
 /// A vertex problem's gamma_i is accepted up to `gamma_backoff (1 + VERTEX_ACCEPT)`; the
 /// explicit formula is tried at that gamma first (docs/synthesis.md §5.1).
@@ -35,6 +35,18 @@ pub struct VertexValues {
     pub ch: DMatrix<f64>,
     /// D^ (nu x ny), equal to D_K (docs/synthesis.md §6).
     pub dh: DMatrix<f64>,
+}
+
+impl VertexValues {
+    /// The values of the controller variables `[A^, B^, C^, D^]` in a solution.
+    pub(super) fn read(s: &SdpSolution, [ah, bh, ch, dh]: [&MatVar; 4]) -> Self {
+        VertexValues {
+            ah: s.value(ah),
+            bh: s.value(bh),
+            ch: s.value(ch),
+            dh: s.value(dh),
+        }
+    }
 }
 
 /// Step 2's result.
@@ -98,12 +110,7 @@ fn backoff_sdp(
     let vertices = v
         .vertices
         .iter()
-        .map(|k| VertexValues {
-            ah: s.value(&k.ah),
-            bh: s.value(&k.bh),
-            ch: s.value(&k.ch),
-            dh: s.value(&k.dh),
-        })
+        .map(|k| VertexValues::read(&s, [&k.ah, &k.bh, &k.ch, &k.dh]))
         .collect();
     Ok(Backoff {
         gamma,
@@ -233,12 +240,7 @@ fn vertex_problems(
                 // The back-off maximizes t, which makes the projection LMIs nearly active at
                 // gamma_backoff, so gamma_i lands at gamma_backoff up to solver accuracy.
                 if s.scalar(g) <= gamma_backoff * (1.0 + VERTEX_ACCEPT) {
-                    ctrl[i] = Some(VertexValues {
-                        ah: s.value(&k.ah),
-                        bh: s.value(&k.bh),
-                        ch: s.value(&k.ch),
-                        dh: s.value(&k.dh),
-                    });
+                    ctrl[i] = Some(VertexValues::read(&s, [&k.ah, &k.bh, &k.ch, &k.dh]));
                 } else {
                     log(&format!(
                         "{name}: gamma_{i} above the back-off gamma {gamma_backoff}; falling back to the joint problem"

@@ -217,12 +217,7 @@ pub(super) fn point_problems(
                 ));
                 solves.push(SolveReport::from(&name, &s));
                 if gj <= gamma_backoff * (1.0 + POINT_ACCEPT) {
-                    out.push(VertexValues {
-                        ah: s.value(&k[0]),
-                        bh: s.value(&k[1]),
-                        ch: s.value(&k[2]),
-                        dh: s.value(&k[3]),
-                    });
+                    out.push(VertexValues::read(&s, k.each_ref()));
                 } else {
                     log(&format!(
                         "{name}: gamma_{j} = {gj:.6} above the back-off gamma {gamma_backoff:.6} (1 + {POINT_ACCEPT:e}); falling back to the joint route"

@@ -438,12 +438,7 @@ fn joint_stage(
     let values: Vec<VertexValues> = v
         .points
         .iter()
-        .map(|[a, b, c, d]| VertexValues {
-            ah: s.value(a),
-            bh: s.value(b),
-            ch: s.value(c),
-            dh: s.value(d),
-        })
+        .map(|k| VertexValues::read(&s, k.each_ref()))
         .collect();
     Ok(Stage {
         gamma_opt,
